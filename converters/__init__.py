@@ -1,0 +1,1 @@
+"""Simulator rollouts and recordings to LeRobotDataset episodes (docs/interaction_contract.md)."""

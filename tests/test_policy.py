@@ -1,0 +1,221 @@
+"""The LeRobot adapter: select_action under inference mode, buffers, reset isolation, bad inputs, checkpoints."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+import torch
+from huggingface_hub import ModelCard
+from lerobot.configs.policies import PreTrainedConfig
+from lerobot.policies.act.configuration_act import ACTConfig
+from lerobot.policies.factory import get_policy_class, make_pre_post_processors
+
+from lerobot_scout.configuration_scout import ScoutConfig
+from lerobot_scout.modeling_scout import ScoutPolicy
+from lerobot_scout.synthetic import generate_episodes
+
+from conftest import SMALL_POINTS, contract_features, small_config, synthetic_batch
+
+
+def trained_looking_policy(seed: int = 0, **overrides) -> ScoutPolicy:
+    """A policy whose q paths are non-zero, so that adaptation changes the actions."""
+    torch.manual_seed(seed)
+    policy = ScoutPolicy(small_config(**{"action_selection": "argmax", "inner_lr": 0.5, **overrides}))
+    g = torch.Generator().manual_seed(seed + 1)
+    with torch.no_grad():
+        for p in policy.model.policy.parameters():
+            if torch.count_nonzero(p) == 0:
+                p.copy_(0.3 * torch.randn(p.shape, generator=g))
+    return policy.eval()
+
+
+def episode_frames(seed: int, attempts: int = 5, num_envs: int = 1) -> list[dict]:
+    episodes = generate_episodes(num_envs, seed, SMALL_POINTS, attempts)
+    return [
+        {
+            "observation.environment_state": torch.stack([torch.from_numpy(e.environment_state[t]) for e in episodes]),
+            "observation.state": torch.stack([torch.from_numpy(e.state[t]) for e in episodes]),
+        }
+        for t in range(attempts)
+    ]
+
+
+def run_episode(policy: ScoutPolicy, frames: list[dict]) -> torch.Tensor:
+    with torch.inference_mode():
+        return torch.stack([policy.select_action(f) for f in frames])
+
+
+def test_registered_with_lerobot() -> None:
+    assert "scout" in PreTrainedConfig.get_known_choices()
+    assert get_policy_class("scout") is ScoutPolicy
+
+
+def test_forward_returns_loss_and_logs() -> None:
+    policy = ScoutPolicy(small_config())
+    loss, logs = policy.forward(synthetic_batch(4, 4))
+    assert loss.ndim == 0 and torch.isfinite(loss)
+    assert {"nll", "nll_initial_belief", "inner_loss_start", "inner_loss_end", "history_attempts"} <= set(logs)
+    assert logs["history_attempts"] == 4.0  # frames 0..4 of an episode: 4 attempts, all valid
+    loss.backward()
+
+
+def test_padding_masks_remove_attempts() -> None:
+    policy = ScoutPolicy(small_config())
+    batch = synthetic_batch(2, 4)
+    batch["observation.environment_state_is_pad"] = torch.tensor([[True, True, False, False, False]] * 2)
+    _, logs = policy.forward(batch)
+    assert logs["history_attempts"] == 2.0
+
+
+@pytest.mark.parametrize("mode", ["inference_mode", "no_grad"])
+def test_select_action_inside_inference_contexts(mode: str) -> None:
+    policy = trained_looking_policy()
+    context = torch.inference_mode() if mode == "inference_mode" else torch.no_grad()
+    with context:
+        actions = [policy.select_action(f) for f in episode_frames(0, attempts=4, num_envs=2)]
+    assert all(a.shape == (2, 3) and torch.isfinite(a).all() for a in actions)
+    assert len(policy._attempts[0]) == 3  # three outcomes observed after the first frame
+    assert not torch.equal(actions[0], actions[-1])  # adaptation moved the action
+
+
+def test_adaptation_can_be_switched_off() -> None:
+    policy = trained_looking_policy()
+    frames = episode_frames(0, attempts=4)
+    policy.config.adapt_belief = False
+    frozen = run_episode(policy, frames)
+    assert all(len(buffer) == 0 for buffer in policy._attempts) is False  # attempts are still recorded
+    policy.reset()
+    reference = torch.stack([run_episode(policy, [f])[0] for f in frames])  # no history at all
+    assert torch.equal(frozen, reference)
+
+
+def test_batched_envs_stay_independent() -> None:
+    policy = trained_looking_policy()
+    together = run_episode(policy, episode_frames(0, num_envs=2))
+    solo_frames = episode_frames(0, num_envs=2)
+    for b in range(2):
+        policy.reset()
+        solo = run_episode(policy, [{k: v[b : b + 1] for k, v in f.items()} for f in solo_frames])
+        assert torch.allclose(together[:, b], solo[:, 0], atol=1e-5)
+
+
+def test_reset_isolates_episodes() -> None:
+    policy = trained_looking_policy()
+    run_episode(policy, episode_frames(1, attempts=5))
+    policy.reset()
+    after_reset = run_episode(policy, episode_frames(2, attempts=5))
+    assert torch.equal(after_reset, run_episode(trained_looking_policy(), episode_frames(2, attempts=5)))
+    # Without reset, the old attempts would be in the buffer and the actions would differ.
+    leaky = trained_looking_policy()
+    run_episode(leaky, episode_frames(1, attempts=5))
+    frames = episode_frames(2, attempts=5)
+    frames[0]["observation.state"][:, -1] = 1.0  # pretend the new episode's first frame carries an outcome
+    assert not torch.equal(run_episode(leaky, frames)[1:], after_reset[1:])
+
+
+def test_outcome_flag_zero_restarts_an_env_buffer() -> None:
+    """Vector envs auto-reset: a frame without an outcome starts that env's history afresh."""
+    policy = trained_looking_policy()
+    run_episode(policy, episode_frames(1, attempts=5))
+    assert len(policy._attempts[0]) == 4
+    continued = run_episode(policy, episode_frames(2, attempts=5))
+    fresh = run_episode(trained_looking_policy(), episode_frames(2, attempts=5))
+    assert torch.equal(continued, fresh)
+
+
+def test_inference_history_is_bounded() -> None:
+    policy = trained_looking_policy(inference_history_length=3)
+    run_episode(policy, episode_frames(0, attempts=6))
+    assert len(policy._attempts[0]) == 3
+
+
+@pytest.mark.parametrize(
+    "key,value,message",
+    [
+        ("observation.environment_state", torch.zeros(1, 2, SMALL_POINTS + 1, 3), "must have shape"),
+        ("observation.environment_state", torch.zeros(1, 3, SMALL_POINTS, 3), "must have shape"),
+        ("observation.environment_state", torch.zeros(1, SMALL_POINTS, 3), "must have shape"),
+        ("observation.state", torch.zeros(1, 3), "must have shape"),
+        ("observation.environment_state", torch.full((1, 2, SMALL_POINTS, 3), float("nan")), "NaN or inf"),
+        ("observation.environment_state", torch.full((1, 2, SMALL_POINTS, 3), float("inf")), "NaN or inf"),
+    ],
+)
+def test_bad_inference_inputs_name_the_feature(key: str, value: torch.Tensor, message: str) -> None:
+    policy = trained_looking_policy()
+    frame = episode_frames(0, attempts=2)[0]
+    frame[key] = value
+    with pytest.raises(ValueError, match=message) as error:
+        policy.select_action(frame)
+    assert key in str(error.value)
+
+
+def test_bad_training_inputs() -> None:
+    policy = ScoutPolicy(small_config(history_length=2))
+    with pytest.raises(ValueError, match="longer than the configured history_length=2"):
+        policy.forward(synthetic_batch(2, 4))
+    batch = synthetic_batch(2, 2)
+    batch["observation.environment_state"][0, 1, 0, 5, 0] = float("nan")
+    with pytest.raises(ValueError, match="'observation.environment_state' contains 1 NaN"):
+        policy.forward(batch)
+    batch = synthetic_batch(2, 2)
+    batch["action"][0, 0] = float("inf")
+    with pytest.raises(ValueError, match="'action' contains"):
+        policy.forward(batch)
+
+
+def test_bad_features_are_named() -> None:
+    with pytest.raises(ValueError, match=r"'observation.environment_state' must have shape \(2, 50, 3\)"):
+        ScoutPolicy(ScoutConfig(num_points=50, device="cpu", **contract_features(60)))
+    features = contract_features(50)
+    del features["input_features"]["observation.environment_state"]
+    with pytest.raises(ValueError, match="needs the input feature 'observation.environment_state'"):
+        ScoutPolicy(ScoutConfig(num_points=50, device="cpu", **features))
+    with pytest.raises(ValueError, match=r"'action' must have shape \(3,\) or \(6,\)"):
+        ScoutPolicy(ScoutConfig(num_points=50, device="cpu", **contract_features(50, action_dim=4)))
+    with pytest.raises(ValueError, match="preset must be one of"):
+        ScoutConfig(preset="gpu")
+
+
+def test_checkpoint_of_another_policy_type_is_rejected(tmp_path: Path) -> None:
+    ACTConfig(device="cpu", **contract_features(SMALL_POINTS)).save_pretrained(tmp_path)
+    with pytest.raises(TypeError, match="'act' config"):
+        ScoutPolicy.from_pretrained(tmp_path)
+
+
+def test_save_and_load_give_the_same_actions(tmp_path: Path) -> None:
+    policy = trained_looking_policy(action_selection="sample")
+    policy.save_pretrained(tmp_path)
+    assert {"config.json", "model.safetensors"} <= {p.name for p in tmp_path.iterdir()}
+    loaded = ScoutPolicy.from_pretrained(tmp_path)
+    assert isinstance(loaded.config, ScoutConfig) and loaded.config.action_selection == "sample"
+    frames = episode_frames(3, attempts=4, num_envs=3)
+    torch.manual_seed(123)
+    original = run_episode(policy, frames)
+    torch.manual_seed(123)
+    reloaded = run_episode(loaded, frames)
+    assert torch.equal(original, reloaded)
+
+
+def test_processors_round_trip_and_accept_eval_overrides(tmp_path: Path) -> None:
+    config = small_config()
+    pre, post = make_pre_post_processors(config)
+    pre.save_pretrained(tmp_path)
+    post.save_pretrained(tmp_path)
+    # What lerobot-eval sends when loading a checkpoint's processors.
+    pre2, post2 = make_pre_post_processors(
+        config, pretrained_path=str(tmp_path),
+        preprocessor_overrides={"device_processor": {"device": "cpu"}, "rename_observations_processor": {"rename_map": {}}},
+    )
+    frame = episode_frames(0, attempts=2)[1]
+    out = pre2({k: v[0] for k, v in frame.items()})  # an unbatched single-robot frame
+    assert torch.equal(out["observation.environment_state"], frame["observation.environment_state"][0])
+    action = trained_looking_policy().select_action(out)
+    assert action.shape == (1, 3)
+    assert torch.equal(post2(action), action)  # identity normalisation: world-frame metres
+
+
+def test_model_card_describes_scout(monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setattr(ModelCard, "validate", lambda self, *a, **k: None)  # validation is a Hub call
+    card = trained_looking_policy().generate_model_card("local/synthetic", "scout", None, ["mine"])
+    assert "SCOUT" in card.text and "scout" in card.data.tags and "mine" in card.data.tags
