@@ -49,6 +49,10 @@ class ScoutConfig(PreTrainedConfig):
         inner_lr: alpha, the inner-loop step size on q.
         first_order: drop second-order terms in meta-training (cheaper; E and f then get no gradient from
             the outer loss, only from the reconstruction loss if enabled).
+        dynamics_loss_weight: weight of an auxiliary outer term, L_inner at the adapted belief with the
+            outcome latents detached. Not in the paper's objective (set 0 for it): it teaches f to explain the
+            part of each outcome that the scene and action already predict, so the inner gradient carries the
+            hidden part from the first few hundred steps on; without it short CPU runs did not start adapting.
         adapt_belief: if False, `select_action` keeps q at q0 (the no-adaptation ablation of a checkpoint).
         action_selection: "sample" a component by weight, or "argmax" the heaviest one; the action is the
             component's mean. Sampling uses torch's global RNG, which `lerobot-eval` seeds.
@@ -84,6 +88,7 @@ class ScoutConfig(PreTrainedConfig):
     eval_inner_steps: int = 5
     inner_lr: float = 1.0
     first_order: bool = False
+    dynamics_loss_weight: float = 1.0
     adapt_belief: bool = True
     action_selection: str = "sample"
 

@@ -46,6 +46,7 @@ class ScoutHyperparams(Protocol):
     reconstruction_weight: float
     decoder_hidden_dim: int
     coordinate_scale_per_m: float
+    dynamics_loss_weight: float
 
 
 @dataclass
@@ -74,7 +75,7 @@ class OutcomeEncoder(nn.Module):
         self.flow_tokenizer = PointTokenizer(hp.d_model, 3, hp.num_groups, hp.group_size, hp.coordinate_scale_per_m) if self.uses_flow else None
         self.blocks = _blocks(hp, hp.encoder_layers)
         self.norm = nn.LayerNorm(hp.d_model)
-        self.project = nn.Linear(hp.d_model, hp.outcome_dim)
+        self.project = nn.Linear(2 * hp.d_model, hp.outcome_dim)
         self.out_norm = nn.LayerNorm(hp.outcome_dim)
 
     def forward(self, post_points: Tensor, flow: Tensor | None = None) -> Tensor:
@@ -85,7 +86,10 @@ class OutcomeEncoder(nn.Module):
             x, value_source = x + flow_tokens, flow_tokens
         for i, block in enumerate(self.blocks):
             x = block(x, value_source=value_source if i == 0 else None)
-        return self.out_norm(self.project(self.norm(x).mean(dim=-2)))
+        # Mean and max pooling: the max keeps shape extremes (how far a bar tilted) that a random-init mean
+        # blurs into the scene's pose, so the latent carries the outcome from the start of meta-training.
+        x = self.norm(x)
+        return self.out_norm(self.project(torch.cat([x.mean(dim=-2), x.amax(dim=-2)], dim=-1)))
 
 
 class ForwardDynamics(nn.Module):
@@ -282,6 +286,13 @@ class ScoutModel(nn.Module):
             loss = nll.mean()
             out = {"nll": nll.detach().mean(), "inner_loss_start": inner_losses[0].mean(),
                    "inner_loss_end": inner_losses[-1].mean()}
+            if self.hp.dynamics_loss_weight > 0:
+                # f learns to predict the outcome latents at the adapted belief. The targets are detached, so
+                # this cannot pull E towards a constant; E still learns only through the inner loop.
+                detached = AttemptHistory(history.prepared, history.target.detach(), history.mask)
+                dynamics = self.inner_loss(belief.detach(), detached).mean()
+                loss = loss + self.hp.dynamics_loss_weight * dynamics
+                out["dynamics"] = dynamics.detach()
             if self.flow_decoder is not None:
                 post = self.post_action_points(scenes, outcomes)
                 error_m = self.flow_decoder(post, history.target) - outcomes

@@ -1,0 +1,31 @@
+"""The wheel installs only namespaced packages, and LeRobot's plugin scan finds the distribution."""
+
+from __future__ import annotations
+
+import importlib.metadata
+import subprocess
+import sys
+import zipfile
+from pathlib import Path
+
+REPO = Path(__file__).resolve().parents[1]
+
+
+def test_wheel_contains_only_namespaced_packages(tmp_path: Path) -> None:
+    subprocess.run([sys.executable, "-m", "pip", "wheel", "--no-deps", "--no-build-isolation", "-q", "-w",
+                    str(tmp_path), str(REPO)], check=True, timeout=300, capture_output=True)
+    (wheel,) = tmp_path.glob("*.whl")
+    names = zipfile.ZipFile(wheel).namelist()
+    top_level = {n.split("/")[0] for n in names if not n.split("/")[0].endswith(".dist-info")}
+    assert top_level == {"lerobot_scout", "lerobot_policy_scout"}, top_level
+    for required in ("lerobot_scout/envs/__init__.py", "lerobot_scout/converters/lerobot_writer.py",
+                     "lerobot_scout/configuration_scout.py", "lerobot_scout/modeling_scout.py",
+                     "lerobot_scout/processor_scout.py", "lerobot_policy_scout/__init__.py"):
+        assert required in names, required
+    assert any(n.startswith("lerobot_scout/envs/assets/") and n.endswith(".xml") for n in names)
+
+
+def test_distribution_name_matches_lerobot_plugin_prefix() -> None:
+    """LeRobot 0.4.4 imports distributions whose metadata Name starts with `lerobot_policy_` (underscores)."""
+    names = [d.metadata["Name"] for d in importlib.metadata.distributions()]
+    assert "lerobot_policy_scout" in names
