@@ -6,6 +6,7 @@ an interrupted run never leaves a folder at `root` that looks complete.
 
 from __future__ import annotations
 
+import logging
 import os
 import shutil
 from collections.abc import Iterable
@@ -15,6 +16,8 @@ import numpy as np
 from tqdm import tqdm
 
 from lerobot_scout.converters.rollout_format import Episode, validate_episode
+
+logger = logging.getLogger(__name__)
 
 DEFAULT_FPS = 4  # one frame per attempt; only the spacing of delta_timestamps depends on it
 
@@ -41,6 +44,15 @@ def staging_dir(root: Path) -> Path:
     return root.parent / f".{root.name}.partial-{os.getpid()}"
 
 
+def _close_writers(dataset) -> None:
+    """Close the parquet writers of an abandoned dataset before its folder is deleted: LeRobot's `__del__`
+    would otherwise flush buffered episode metadata later and re-create the deleted folder."""
+    try:
+        dataset.finalize()
+    except Exception:  # noqa: BLE001 (half-written data of a run that already failed; the folder goes anyway)
+        logger.debug("closing the writers of an abandoned dataset failed", exc_info=True)
+
+
 def write_dataset(episodes: Iterable[Episode], root: Path, repo_id: str, num_points: int, action_dim: int,
                   fps: int = DEFAULT_FPS, robot_type: str = "scout_sim", total: int | None = None,
                   progress: bool = True) -> Path:
@@ -53,6 +65,7 @@ def write_dataset(episodes: Iterable[Episode], root: Path, repo_id: str, num_poi
     root.parent.mkdir(parents=True, exist_ok=True)
     staging = staging_dir(root)
     shutil.rmtree(staging, ignore_errors=True)
+    dataset = None
     try:
         dataset = LeRobotDataset.create(repo_id=repo_id, fps=fps, features=dataset_features(num_points, action_dim),
                                         root=staging, robot_type=robot_type, use_videos=False)
@@ -80,6 +93,8 @@ def write_dataset(episodes: Iterable[Episode], root: Path, repo_id: str, num_poi
         dataset.finalize()
         staging.rename(root)
     except BaseException:
+        if dataset is not None:
+            _close_writers(dataset)
         shutil.rmtree(staging, ignore_errors=True)
         raise
     return root

@@ -17,6 +17,7 @@ A action dims (3 or 6), all following docs/interaction_contract.md:
 
 from __future__ import annotations
 
+import zipfile
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -86,17 +87,27 @@ def validate_episode(episode: Episode, where: str) -> None:
         fail("task", "must be a non-empty string")
 
 
+def _read_key(data: np.lib.npyio.NpzFile, key: str, path: Path) -> np.ndarray:
+    """One array of an open npz; an unreadable one (e.g. a pickled object array) is reported with its key."""
+    try:
+        return data[key]
+    except (OSError, ValueError, zipfile.BadZipFile) as error:
+        raise RolloutFormatError(f"{path}: key '{key}': not a readable array ({error})") from error
+
+
 def load_npz(path: Path) -> Episode:
     """Read and validate one episode file."""
     path = Path(path)
+    if not zipfile.is_zipfile(path):  # np.load would read a .npy or try to unpickle anything else
+        raise RolloutFormatError(f"{path}: not an .npz episode (not a zip archive of named arrays)")
     try:
         with np.load(path, allow_pickle=False) as data:
             missing = [k for k in (*ARRAY_KEYS, "task") if k not in data.files]
             if missing:
                 raise RolloutFormatError(f"{path}: episode is missing key(s) {missing}")
-            arrays = {k: data[k] for k in ARRAY_KEYS}
-            task = data["task"]
-    except (OSError, ValueError) as error:
+            arrays = {k: _read_key(data, k, path) for k in ARRAY_KEYS}
+            task = _read_key(data, "task", path)
+    except (OSError, ValueError, zipfile.BadZipFile) as error:
         if isinstance(error, RolloutFormatError):
             raise
         raise RolloutFormatError(f"{path}: not a readable .npz episode ({error})") from error

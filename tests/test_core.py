@@ -146,7 +146,7 @@ def test_second_order_gradients_reach_q0_and_every_weight(outcome_type: str, act
 
 
 def test_first_order_drops_the_encoder_and_dynamics_gradients() -> None:
-    model = make_model()
+    model = make_model(dynamics_loss_weight=0.0)  # the auxiliary term would train f directly
     randomise_zero_init(model)
     grads = meta_gradients(model, first_order=True)
     assert torch.count_nonzero(grads["initial_belief"]) > 0

@@ -1,0 +1,210 @@
+"""Meta-training data from the SCOUT MuJoCo tasks: histories of random failures and expert attempts.
+
+Every episode is one task instance (one hidden value) and `attempts_per_episode` frames. At each frame the
+generator records the observation, labels it with the privileged `expert_action()` for the current scene
+(the training target, docs/interaction_contract.md), then executes either that expert action (probability
+`expert_fraction`) or an informative failure: an action drawn uniformly from the action space whose position
+part is at least `MIN_FAILURE_DISTANCE_M` from the expert's, so histories contain the mispredicted attempts
+the policy must learn to adapt from (paper, "Offline Data Generation"). Episodes keep all their frames after a
+success, so every episode has the same length.
+
+Reproducible: episode i draws its env seed and its action choices from `SeedSequence(seed, spawn_key=(i,))`,
+so the dataset is identical for any worker count. Episodes are simulated in worker processes and written in
+episode order through `write_dataset`, which builds the dataset aside and moves it to `root` only once it is
+complete: an error, a Ctrl-C or a dead worker (`BrokenProcessPool`) leaves nothing at `root`.
+
+Usage: scout-generate --task PickBar-v0 --root DIR --episodes 200 --attempts 10 --expert-fraction 0.3 \
+           --seed 0 --num-points 1200 --workers 2
+"""
+
+from __future__ import annotations
+
+import argparse
+import itertools
+import math
+import multiprocessing
+import os
+import signal
+from collections import deque
+from collections.abc import Iterator
+from concurrent.futures import Future, ProcessPoolExecutor
+from pathlib import Path
+
+os.environ.setdefault("MUJOCO_GL", "egl")  # headless rendering, also inherited by the worker processes
+
+import gymnasium as gym
+import numpy as np
+
+from lerobot_scout.converters.lerobot_writer import DEFAULT_FPS, write_dataset
+from lerobot_scout.converters.rollout_format import Episode
+from lerobot_scout.envs import NAMESPACE, TASKS
+
+# A random attempt whose position is closer than this to the expert's is redrawn: it would often succeed by
+# chance and tell the model little about the hidden value (HAVE avoids +-0.1 of the CoM for the same reason).
+MIN_FAILURE_DISTANCE_M = 0.05
+_MAX_REJECTIONS = 10_000
+# Fault injection for the tests: a worker process dies (os._exit) when it reaches this episode index.
+FAULT_EPISODE_ENV = "SCOUT_GENERATE_FAULT_EPISODE"
+# Episodes per task sent to a worker: a chunk costs ~1 s at most, so load stays balanced and an interrupted run
+# waits little for the chunks in flight, while the process round trip (~1 ms) stays negligible.
+_MAX_CHUNK_EPISODES = 2
+
+_env_cache: dict[tuple, gym.Env] = {}  # one env per process and configuration, reused across episodes
+
+
+def _get_env(task: str, num_points: int, point_noise_std_m: float) -> gym.Env:
+    """The unwrapped env (no TimeLimit: an episode may record more than 20 attempts)."""
+    key = (task, num_points, point_noise_std_m)
+    if key not in _env_cache:
+        env = gym.make(f"{NAMESPACE}/{task}", num_points=num_points, point_noise_std_m=point_noise_std_m)
+        _env_cache[key] = env.unwrapped
+    return _env_cache[key]
+
+
+def random_failure_action(rng: np.random.Generator, low: np.ndarray, high: np.ndarray,
+                          expert: np.ndarray) -> np.ndarray:
+    """Uniform in [low, high], redrawn while its position part (first 3 dims) is near the expert's."""
+    for _ in range(_MAX_REJECTIONS):
+        action = rng.uniform(low, high).astype(np.float32)
+        if np.linalg.norm(action[:3] - expert[:3]) >= MIN_FAILURE_DISTANCE_M:
+            return action
+    raise RuntimeError(f"no action at least {MIN_FAILURE_DISTANCE_M} m from the expert in {_MAX_REJECTIONS} draws")
+
+
+def generate_episode(index: int, task: str, seed: int, attempts: int, expert_fraction: float, num_points: int,
+                     point_noise_std_m: float) -> Episode:
+    """Episode `index` of the dataset seeded by `seed` (depends on nothing else, e.g. not on the worker)."""
+    env_sequence, action_sequence = np.random.SeedSequence(seed, spawn_key=(index,)).spawn(2)
+    rng = np.random.default_rng(action_sequence)
+    env = _get_env(task, num_points, point_noise_std_m)
+    observation, info = env.reset(seed=int(env_sequence.generate_state(1)[0]))
+    action_dim = env.action_space.shape[0]
+    environment_state = np.empty((attempts, 2, num_points, 3), np.float32)
+    state = np.empty((attempts, action_dim + 1), np.float32)
+    action = np.empty((attempts, action_dim), np.float32)
+    reward = np.empty(attempts, np.float32)
+    success = np.empty(attempts, bool)
+    hidden_param = np.empty(attempts, np.float32)
+    for t in range(attempts):
+        environment_state[t] = observation["environment_state"]
+        state[t] = observation["agent_pos"]
+        action[t] = env.expert_action()
+        if rng.random() < expert_fraction:
+            executed = action[t]
+        else:
+            executed = random_failure_action(rng, env.action_space.low, env.action_space.high, action[t])
+        observation, reward[t], _, _, info = env.step(executed)
+        success[t] = info["is_success"]
+        hidden_param[t] = info["hidden_param"]
+    return Episode(environment_state=environment_state, state=state, action=action, reward=reward,
+                   success=success, hidden_param=hidden_param, task=f"{NAMESPACE}/{task}")
+
+
+def _init_worker() -> None:
+    """Ctrl-C reaches the whole process group; only the parent handles it (cancels and cleans up)."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+def _generate_chunk(indices: range, args: tuple) -> list[Episode]:
+    """Worker entry point: a run of consecutive episodes (`args`: `generate_episode`'s after the index)."""
+    fault_episode = os.environ.get(FAULT_EPISODE_ENV)
+    episodes = []
+    for index in indices:
+        if fault_episode is not None and index == int(fault_episode):
+            os._exit(1)
+        episodes.append(generate_episode(index, *args))
+    return episodes
+
+
+def _terminate_workers(executor: ProcessPoolExecutor) -> None:
+    """Stop the worker processes now (`ProcessPoolExecutor.terminate_workers` exists from Python 3.14 only; this
+    package pins 3.11, whose executor keeps its processes in `_processes`)."""
+    if hasattr(executor, "terminate_workers"):
+        executor.terminate_workers()
+        return
+    for process in list((executor._processes or {}).values()):
+        process.terminate()
+
+
+def _episodes_in_order(executor: ProcessPoolExecutor, chunks: list[range], args: tuple,
+                       max_in_flight: int) -> Iterator[Episode]:
+    """Submit chunks a few at a time (bounded memory) and yield their episodes in order; a failed or dead
+    worker raises here (`BrokenProcessPool` for a killed process)."""
+    pending: deque[Future] = deque()
+    chunk_iter = iter(chunks)
+    for chunk in itertools.islice(chunk_iter, max_in_flight):
+        pending.append(executor.submit(_generate_chunk, chunk, args))
+    while pending:
+        episodes = pending.popleft().result()
+        next_chunk = next(chunk_iter, None)
+        if next_chunk is not None:
+            pending.append(executor.submit(_generate_chunk, next_chunk, args))
+        yield from episodes
+
+
+def generate_dataset(task: str, root: Path, num_episodes: int, attempts_per_episode: int = 10,
+                     expert_fraction: float = 0.3, seed: int = 0, num_points: int = 1200, workers: int | None = None,
+                     repo_id: str | None = None, point_noise_std_m: float = 0.0, progress: bool = True) -> Path:
+    """Simulate `num_episodes` episodes of `task` (a `TASKS` key such as "PickBar-v0") and write them as a
+    LeRobotDataset at `root` (which must not exist); returns `root`. `workers=1` runs in this process."""
+    if task not in TASKS:
+        raise ValueError(f"unknown task {task!r}; choose one of {sorted(TASKS)}")
+    if num_episodes < 1:
+        raise ValueError(f"num_episodes must be >= 1, got {num_episodes}")
+    if attempts_per_episode < 2:
+        raise ValueError(f"attempts_per_episode must be >= 2 (an attempt history needs two frames), "
+                         f"got {attempts_per_episode}")
+    if not 0.0 <= expert_fraction <= 1.0:
+        raise ValueError(f"expert_fraction must be in [0, 1], got {expert_fraction}")
+    root = Path(root)
+    if root.exists():
+        raise FileExistsError(f"dataset root {root} already exists; choose a new folder")
+    workers = (os.cpu_count() or 1) if workers is None else workers
+    if workers < 1:
+        raise ValueError(f"workers must be >= 1, got {workers}")
+    repo_id = repo_id or f"local/scout_{task.split('-')[0].lower()}"
+    args = (task, seed, attempts_per_episode, expert_fraction, num_points, point_noise_std_m)
+
+    def write(episodes: Iterator[Episode]) -> Path:
+        first = next(episodes)  # the dataset's features need A, which the first episode tells
+        return write_dataset(itertools.chain([first], episodes), root, repo_id, num_points, first.action.shape[1],
+                             fps=DEFAULT_FPS, total=num_episodes, progress=progress)
+
+    if workers == 1:
+        return write(generate_episode(index, *args) for index in range(num_episodes))
+    chunk_size = max(1, min(_MAX_CHUNK_EPISODES, math.ceil(num_episodes / workers)))
+    chunks = [range(start, min(start + chunk_size, num_episodes)) for start in range(0, num_episodes, chunk_size)]
+    # spawn: the parent may hold OpenGL contexts and library threads that a forked child must not inherit.
+    executor = ProcessPoolExecutor(max_workers=min(workers, len(chunks)),
+                                   mp_context=multiprocessing.get_context("spawn"), initializer=_init_worker)
+    episodes = _episodes_in_order(executor, chunks, args, max_in_flight=2 * workers)
+    try:
+        return write(episodes)
+    except BaseException:
+        _terminate_workers(executor)  # their chunks are no longer wanted: do not wait for them
+        raise
+    finally:
+        episodes.close()
+        executor.shutdown(wait=True, cancel_futures=True)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description="Generate a SCOUT meta-training LeRobotDataset from a MuJoCo task.")
+    parser.add_argument("--task", required=True, choices=sorted(TASKS), help="gym id suffix, e.g. PickBar-v0")
+    parser.add_argument("--root", required=True, type=Path, help="output dataset folder (must not exist)")
+    parser.add_argument("--episodes", type=int, default=200)
+    parser.add_argument("--attempts", type=int, default=10, help="frames (attempts) per episode")
+    parser.add_argument("--expert-fraction", type=float, default=0.3, help="probability an attempt is the expert's")
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--num-points", type=int, default=1200)
+    parser.add_argument("--point-noise-std-m", type=float, default=0.0)
+    parser.add_argument("--workers", type=int, default=None, help="worker processes (default: all cores)")
+    parser.add_argument("--repo-id", default=None, help="dataset repo id (default: local/scout_<task>)")
+    args = parser.parse_args()
+    root = generate_dataset(args.task, args.root, args.episodes, args.attempts, args.expert_fraction, args.seed,
+                            args.num_points, args.workers, args.repo_id, args.point_noise_std_m)
+    print(f"wrote {args.episodes} episodes x {args.attempts} attempts to {root}")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,498 @@
+"""Shared machinery of the SCOUT MuJoCo tasks: one `step()` is one whole attempt (see docs/interaction_contract.md).
+
+`AttemptEnv` owns everything the six tasks have in common: the observation/action spaces of the contract, the
+attempt buffer (previous executed action, outcome flag, outcome array), action validation, the physics blow-up
+guard, the depth + segmentation point-cloud camera, the RGB viewing camera, seeding and `close()`. A task
+subclass only says what its instance is, how an attempt is executed and what success means (the hooks below).
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from collections.abc import Callable
+from typing import Any
+
+import gymnasium as gym
+import mujoco
+import numpy as np
+from gymnasium import spaces
+
+logger = logging.getLogger(__name__)
+
+ASSETS_DIR = Path(__file__).resolve().parent / "assets"
+
+# MuJoCo prints its warnings to stdout and appends them to MUJOCO_LOG.TXT in the working directory unless a
+# handler is installed; route them to logging instead (only when nobody else installed a handler).
+if mujoco.get_mju_user_warning() is None:
+    mujoco.set_mju_user_warning(lambda message: logger.warning("MuJoCo: %s", message))
+
+# Warnings that mean the simulation state can no longer be trusted.
+_UNSTABLE_WARNINGS = np.array(
+    [
+        int(mujoco.mjtWarning.mjWARN_INERTIA),  # the mass matrix could not be factorised: nothing integrates
+        int(mujoco.mjtWarning.mjWARN_BADQPOS),
+        int(mujoco.mjtWarning.mjWARN_BADQVEL),
+        int(mujoco.mjtWarning.mjWARN_BADQACC),
+        int(mujoco.mjtWarning.mjWARN_BADCTRL),
+        int(mujoco.mjtWarning.mjWARN_CONTACTFULL),
+        int(mujoco.mjtWarning.mjWARN_CNSTRFULL),
+    ]
+)
+# Everything `mj_step` integrates plus the user inputs (ctrl, mocap, applied forces, active equalities), so that
+# restoring a snapshot replays bit-identically.
+_STATE_SPEC = mujoco.mjtState.mjSTATE_INTEGRATION
+
+
+
+def attempt_reward(is_success: bool) -> float:
+    """0 for the attempt that succeeds, -1 for each failed one: an episode's return is minus its failed
+    attempts, so `lerobot-eval`'s `sum_reward` gives the attempts to success (1 - sum_reward)."""
+    return 0.0 if is_success else -1.0
+
+class PhysicsUnstable(Exception):
+    """Raised by `AttemptEnv.simulate` when the simulation blew up; `step()` turns it into a failed attempt."""
+
+
+def load_asset_model(filename: str) -> mujoco.MjModel:
+    """Compile an MJCF file shipped in `envs/assets/` (so meshes/includes resolve relative to that folder)."""
+    return mujoco.MjModel.from_xml_path(str(ASSETS_DIR / filename))
+
+
+@dataclass
+class SampledCloud:
+    """Exactly N observed object points (world frame, metres) and the geom each one was seen on (-1: none)."""
+
+    points: np.ndarray  # (N, 3) float32
+    geom_ids: np.ndarray  # (N,) int32
+
+
+class DepthPointCloudCamera:
+    """Object point clouds from fixed depth cameras: depth + segmentation render, back-projected to world frame.
+
+    Only pixels whose segmentation id is one of the requested geoms become points, so the table, the hand and
+    any other clutter never enter the cloud (a real system would get this from an instance mask). Several
+    cameras can be fused to see more sides of an object. The pinhole model uses the camera's vertical `fovy`
+    and square pixels (MJCF `<camera fovy=...>`; sensor-size intrinsics are not supported).
+    """
+
+    def __init__(
+        self,
+        model: mujoco.MjModel,
+        camera_names: tuple[str, ...],
+        width_px: int,
+        height_px: int,
+        hidden_geom_groups: tuple[int, ...] = (),
+    ) -> None:
+        self._model = model
+        self._renderer = mujoco.Renderer(model, height=height_px, width=width_px)
+        self._option = mujoco.MjvOption()
+        for group in hidden_geom_groups:
+            self._option.geomgroup[group] = 0
+        self._camera_ids: list[int] = []
+        self._rays: list[np.ndarray] = []  # per camera: (H*W, 3) camera-frame directions with z = -1
+        for name in camera_names:
+            camera_id = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_CAMERA, name)
+            if camera_id < 0:
+                raise ValueError(f"point-cloud camera {name!r} is not in the model")
+            focal_px = 0.5 * height_px / math.tan(math.radians(model.cam_fovy[camera_id]) / 2.0)
+            cols, rows = np.meshgrid(np.arange(width_px) + 0.5, np.arange(height_px) + 0.5)
+            rays = np.stack(
+                [(cols - width_px / 2.0) / focal_px, -(rows - height_px / 2.0) / focal_px, -np.ones_like(cols)],
+                axis=-1,
+            ).reshape(-1, 3)
+            self._camera_ids.append(camera_id)
+            self._rays.append(rays)
+
+    def capture(self, data: mujoco.MjData, geom_mask: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """All visible points of the geoms flagged in `geom_mask` (ngeom bools): ((M, 3) float64, (M,) int32)."""
+        points, geom_ids = [], []
+        for camera_id, rays in zip(self._camera_ids, self._rays):
+            self._renderer.enable_depth_rendering()
+            self._renderer.update_scene(data, camera=camera_id, scene_option=self._option)
+            depth_m = self._renderer.render().reshape(-1)
+            self._renderer.disable_depth_rendering()
+            self._renderer.enable_segmentation_rendering()
+            self._renderer.update_scene(data, camera=camera_id, scene_option=self._option)
+            segmentation = self._renderer.render().reshape(-1, 2)
+            self._renderer.disable_segmentation_rendering()
+            ids = segmentation[:, 0]
+            is_geom = (segmentation[:, 1] == int(mujoco.mjtObj.mjOBJ_GEOM)) & (ids >= 0)
+            keep = np.flatnonzero(is_geom)
+            keep = keep[geom_mask[ids[keep]]]
+            points_camera = rays[keep] * depth_m[keep, None]
+            points.append(points_camera @ data.cam_xmat[camera_id].reshape(3, 3).T + data.cam_xpos[camera_id])
+            geom_ids.append(ids[keep].astype(np.int32))
+        return np.concatenate(points), np.concatenate(geom_ids)
+
+    def close(self) -> None:
+        """Free the OpenGL context."""
+        self._renderer.close()
+
+
+class AttemptEnv(gym.Env):
+    """A MuJoCo task where one env step executes one whole attempt and observes its outcome.
+
+    Hooks a task implements (all run with `self.model` / `self.data` / `self.np_random` available):
+
+    - `_sample_instance(options) -> float`: draw the instance (hidden value and any visible randomisation)
+      from `self.np_random`; honour `options["hidden_param"]`; return the hidden value (modes: their index).
+    - `_make_model() -> MjModel`: the model of this instance. Return the same object again to keep the data
+      and the renderers (static XML, parameters edited in place); a new object rebuilds them (procedural XML).
+    - `_init_scene()`: after `mj_resetData`, put the scene in its initial state (may call `simulate` to let
+      objects settle). Its end state is the snapshot every attempt starts from when `keeps_state` is False.
+    - `_object_geom_ids() -> array of geom ids`: the geoms whose pixels are object points.
+    - `_execute_attempt(action)`: run the attempt with real physics through `simulate` / `move_mocap`.
+    - `_is_success() -> bool`: judge the state at the end of the attempt.
+    - `expert_action() -> float32 (A,)`: a privileged action that solves the current instance.
+
+    Optional: `_outcome()` (default: the object cloud now; the door returns a flow of `self.scene_cloud`),
+    `_repair_action(action)` (post-clip fixes such as normalising a direction).
+    """
+
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 4}
+
+    # Task configuration (class attributes, overridden by subclasses).
+    keeps_state: bool = False  # False: the scene is reset to its initial state before every attempt
+    cloud_camera_names: tuple[str, ...] = ("cloud",)
+    cloud_width_px: int = 320
+    cloud_height_px: int = 240
+    cloud_hidden_geom_groups: tuple[int, ...] = ()  # e.g. the hand's group, so it never occludes the object
+    view_camera_name: str = "view"
+    view_width_px: int = 480
+    view_height_px: int = 360
+    max_abs_qpos: float = 100.0  # beyond this (metres / radians) the simulation is treated as blown up
+    max_abs_qvel: float = 1.0e3
+    stability_check_steps: int = 10  # physics steps between two blow-up checks
+
+    def __init__(
+        self,
+        action_low: np.ndarray,
+        action_high: np.ndarray,
+        num_points: int = 1200,
+        point_noise_std_m: float = 0.0,
+        render_mode: str | None = "rgb_array",
+    ) -> None:
+        if render_mode not in (None, "rgb_array"):
+            raise ValueError(f"render_mode must be 'rgb_array', got {render_mode!r}")
+        if num_points < 1:
+            raise ValueError(f"num_points must be positive, got {num_points}")
+        if point_noise_std_m < 0:
+            raise ValueError(f"point_noise_std_m must be >= 0, got {point_noise_std_m}")
+        self.render_mode = "rgb_array"  # the only mode; None is accepted for gym.make compatibility
+        self.num_points = int(num_points)
+        self.point_noise_std_m = float(point_noise_std_m)
+        low = np.asarray(action_low, dtype=np.float32)
+        high = np.asarray(action_high, dtype=np.float32)
+        self.action_dim = low.shape[0]
+        self.action_space = spaces.Box(low=low, high=high, dtype=np.float32)
+        # agent_pos[:A] is zero before the first attempt, so its box must also contain 0.
+        self.observation_space = spaces.Dict(
+            {
+                "environment_state": spaces.Box(-np.inf, np.inf, shape=(2, self.num_points, 3), dtype=np.float32),
+                "agent_pos": spaces.Box(
+                    low=np.append(np.minimum(low, 0.0), 0.0).astype(np.float32),
+                    high=np.append(np.maximum(high, 0.0), 1.0).astype(np.float32),
+                    dtype=np.float32,
+                ),
+            }
+        )
+        self.model: mujoco.MjModel | None = None
+        self.data: mujoco.MjData | None = None
+        self.hidden_param: float = float("nan")
+        self.scene_cloud: SampledCloud | None = None  # the cloud in the latest observation's environment_state[0]
+        self._cloud_camera: DepthPointCloudCamera | None = None
+        self._view_renderer: mujoco.Renderer | None = None
+        self._view_option = mujoco.MjvOption()
+        for group in self.cloud_hidden_geom_groups:
+            self._view_option.geomgroup[group] = 1
+        self._geom_mask = np.zeros(0, dtype=bool)
+        self._initial_state = np.zeros(0)
+        self._initial_frame: tuple[np.ndarray, np.ndarray] | None = None  # full-resolution cloud of the snapshot
+        self._outcome_array = np.zeros((self.num_points, 3), dtype=np.float32)
+        self._last_action = np.zeros(self.action_dim, dtype=np.float32)
+        self._has_outcome = False
+
+    # ------------------------------------------------------------------ hooks
+
+    def _sample_instance(self, options: dict[str, Any]) -> float:
+        raise NotImplementedError
+
+    def _make_model(self) -> mujoco.MjModel:
+        raise NotImplementedError
+
+    def _init_scene(self) -> None:
+        """Default: the model's reference configuration (qpos0, mocap at its body pose) is the initial scene."""
+
+    def _object_geom_ids(self) -> np.ndarray:
+        raise NotImplementedError
+
+    def _execute_attempt(self, action: np.ndarray) -> None:
+        raise NotImplementedError
+
+    def _is_success(self) -> bool:
+        raise NotImplementedError
+
+    def expert_action(self) -> np.ndarray:
+        raise NotImplementedError
+
+    def _outcome(self) -> np.ndarray:
+        """The (N, 3) outcome array after an attempt; default: the object point cloud of the current state."""
+        return self.sample_cloud(*self.capture_cloud()).points
+
+    def _repair_action(self, action: np.ndarray) -> tuple[np.ndarray, bool]:
+        """Fix a clipped action that is still not executable; return it and whether anything changed."""
+        return action, False
+
+    # ------------------------------------------------------------------ gymnasium API
+
+    def reset(
+        self, *, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
+        """Draw a new instance (seeded), build its scene and observe it; no attempt has been made yet."""
+        super().reset(seed=seed)
+        self.hidden_param = float(self._sample_instance(dict(options or {})))
+        model = self._make_model()
+        if model is not self.model:
+            self._close_renderers()
+            self.model = model
+            self.data = mujoco.MjData(model)
+            self._cloud_camera = DepthPointCloudCamera(
+                model, self.cloud_camera_names, self.cloud_width_px, self.cloud_height_px, self.cloud_hidden_geom_groups
+            )
+        mujoco.mj_setConst(self.model, self.data)  # derived constants after in-place parameter edits
+        mujoco.mj_resetData(self.model, self.data)
+        mujoco.mj_forward(self.model, self.data)
+        self._geom_mask = np.zeros(self.model.ngeom, dtype=bool)
+        self._geom_mask[np.asarray(self._object_geom_ids(), dtype=int)] = True
+        self._init_scene()
+        mujoco.mj_forward(self.model, self.data)
+        self._initial_state = self.get_state()
+        self._initial_frame = self.capture_cloud()
+        self.scene_cloud = self.sample_cloud(*self._initial_frame)
+        self._outcome_array = np.zeros((self.num_points, 3), dtype=np.float32)
+        self._last_action = np.zeros(self.action_dim, dtype=np.float32)
+        self._has_outcome = False
+        return self._observation(), self._info(is_success=False, action_clipped=False, physics_unstable=False)
+
+    def step(self, action: np.ndarray) -> tuple[dict[str, np.ndarray], float, bool, bool, dict[str, Any]]:
+        """Execute one whole attempt; a physics blow-up makes it a failure with a finite observation."""
+        if self.data is None:
+            raise RuntimeError("call reset() before step()")
+        executed, action_clipped = self._validate_action(action)
+        if not self.keeps_state:
+            self.set_state(self._initial_state)
+        pre_attempt_state = self.get_state()
+        self.data.warning.number[:] = 0
+        physics_unstable = False
+        try:
+            self._execute_attempt(executed.astype(np.float64))
+        except PhysicsUnstable as error:
+            logger.info("attempt ended as a failure: %s", error)
+            physics_unstable = True
+            self.set_state(pre_attempt_state)
+        is_success = (not physics_unstable) and bool(self._is_success())
+        self._outcome_array = np.asarray(self._outcome(), dtype=np.float32)
+        frame = self.capture_cloud() if self.keeps_state else self._initial_frame
+        self.scene_cloud = self.sample_cloud(*frame)
+        self._last_action = executed
+        self._has_outcome = True
+        info = self._info(is_success=is_success, action_clipped=action_clipped, physics_unstable=physics_unstable)
+        return self._observation(), attempt_reward(is_success), is_success, False, info
+
+    def render(self) -> np.ndarray:
+        """(H, W, 3) uint8 RGB frame of the current state from the viewing camera (the model's free camera if the
+        task defines no camera named `view_camera_name`). It also draws `cloud_hidden_geom_groups` (the hand)."""
+        if self.data is None:
+            raise RuntimeError("call reset() before render()")
+        if self._view_renderer is None:
+            self._view_renderer = mujoco.Renderer(self.model, height=self.view_height_px, width=self.view_width_px)
+        camera_id = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_CAMERA, self.view_camera_name)
+        self._view_renderer.update_scene(self.data, camera=camera_id, scene_option=self._view_option)
+        return self._view_renderer.render().copy()
+
+    def close(self) -> None:
+        """Free the OpenGL contexts of the point-cloud and viewing renderers."""
+        self._close_renderers()
+        self.model = None
+        self.data = None
+
+    # ------------------------------------------------------------------ helpers for subclasses
+
+    def simulate(self, num_steps: int) -> None:
+        """Advance the physics `num_steps` steps, raising `PhysicsUnstable` as soon as the state is untrustworthy
+        (NaN/huge qpos, qvel or qacc, a singular mass matrix, a full contact/constraint buffer, a MuJoCo error). The state is checked
+        every `stability_check_steps` steps and at the end (MuJoCo's warning counters remember anything between)."""
+        remaining = int(num_steps)
+        while remaining > 0:
+            chunk = min(remaining, self.stability_check_steps)
+            self._mj_step(chunk)
+            self.check_stable()
+            remaining -= chunk
+
+    def check_stable(self) -> None:
+        """Raise `PhysicsUnstable` if the current state is not finite, too large, or MuJoCo warned about it."""
+        data = self.data
+        warnings = data.warning.number[_UNSTABLE_WARNINGS]
+        if warnings.any():
+            names = [mujoco.mjtWarning(i).name for i, n in zip(_UNSTABLE_WARNINGS, warnings) if n]
+            raise PhysicsUnstable(f"MuJoCo warnings {names} at t={data.time:.3f} s")
+        # `not (x <= bound)` is also True for NaN.
+        if not (
+            np.abs(data.qpos).max(initial=0.0) <= self.max_abs_qpos
+            and np.abs(data.qvel).max(initial=0.0) <= self.max_abs_qvel
+            and np.isfinite(data.qacc).all()
+        ):
+            raise PhysicsUnstable(f"state out of bounds at t={data.time:.3f} s")
+
+    def move_mocap(
+        self,
+        body: str | int,
+        target_pos_m: np.ndarray,
+        speed_m_s: float,
+        target_quat: np.ndarray | None = None,
+        settle_steps: int = 0,
+    ) -> None:
+        """Drive a mocap body along a straight line to `target_pos_m` at constant speed (its quaternion
+        interpolated to `target_quat` if given), one waypoint per physics step, then simulate `settle_steps`."""
+        body_id = body if isinstance(body, int) else self.body_id(body)
+        mocap_id = self.model.body_mocapid[body_id]
+        if mocap_id < 0:
+            raise ValueError(f"body {body!r} is not a mocap body")
+        start_pos = self.data.mocap_pos[mocap_id].copy()
+        start_quat = self.data.mocap_quat[mocap_id].copy()
+        target_pos_m = np.asarray(target_pos_m, dtype=np.float64)
+
+        def place(fraction: float) -> None:
+            self.data.mocap_pos[mocap_id] = start_pos + fraction * (target_pos_m - start_pos)
+            if target_quat is not None:
+                quat = (1.0 - fraction) * start_quat + fraction * np.asarray(target_quat, dtype=np.float64)
+                self.data.mocap_quat[mocap_id] = quat / np.linalg.norm(quat)
+
+        self._sweep(float(np.linalg.norm(target_pos_m - start_pos)) / speed_m_s, place)
+        self.simulate(settle_steps)
+
+    def move_actuators(
+        self, actuator_ids: np.ndarray, target: np.ndarray, speed: float, settle_steps: int = 0
+    ) -> None:
+        """Drive the setpoints (`data.ctrl`) of the given actuators along a straight line to `target` at constant
+        `speed` (ctrl units per second, e.g. m/s for slide position actuators), one waypoint per physics step,
+        then simulate `settle_steps`; the ctrl twin of `move_mocap` for hands of finite strength."""
+        ids = np.asarray(actuator_ids, dtype=int)
+        start = self.data.ctrl[ids].copy()
+        target = np.asarray(target, dtype=np.float64)
+
+        def place(fraction: float) -> None:
+            self.data.ctrl[ids] = start + fraction * (target - start)
+
+        self._sweep(float(np.linalg.norm(target - start)) / speed, place)
+        self.simulate(settle_steps)
+
+    def capture_cloud(self) -> tuple[np.ndarray, np.ndarray]:
+        """Render the point-cloud cameras now: every visible object point and its geom id (full resolution)."""
+        return self._cloud_camera.capture(self.data, self._geom_mask)
+
+    def sample_cloud(self, points: np.ndarray, geom_ids: np.ndarray) -> SampledCloud:
+        """Exactly `num_points` points drawn with the env RNG (with replacement only when fewer are visible), plus
+        the sensor noise; an object that is not visible at all gives zeros (finite, flagged by geom id -1)."""
+        if len(points) == 0:
+            logger.warning("no object point is visible; returning a zero cloud")
+            return SampledCloud(
+                np.zeros((self.num_points, 3), dtype=np.float32), np.full(self.num_points, -1, dtype=np.int32)
+            )
+        index = self.np_random.choice(len(points), size=self.num_points, replace=len(points) < self.num_points)
+        sampled = points[index]
+        if self.point_noise_std_m > 0:
+            sampled = sampled + self.np_random.normal(0.0, self.point_noise_std_m, size=sampled.shape)
+        return SampledCloud(sampled.astype(np.float32), geom_ids[index])
+
+    def get_state(self) -> np.ndarray:
+        """Snapshot of the full integration state (positions, velocities, warm start, controls, mocap)."""
+        state = np.empty(mujoco.mj_stateSize(self.model, _STATE_SPEC))
+        mujoco.mj_getState(self.model, self.data, state, _STATE_SPEC)
+        return state
+
+    def set_state(self, state: np.ndarray) -> None:
+        """Restore a `get_state` snapshot and recompute the derived quantities (poses, contacts)."""
+        mujoco.mj_setState(self.model, self.data, state, _STATE_SPEC)
+        mujoco.mj_forward(self.model, self.data)
+
+    def body_id(self, name: str) -> int:
+        """Body id by name, failing loudly on a typo."""
+        return self._name_to_id(mujoco.mjtObj.mjOBJ_BODY, name)
+
+    def geom_id(self, name: str) -> int:
+        """Geom id by name, failing loudly on a typo."""
+        return self._name_to_id(mujoco.mjtObj.mjOBJ_GEOM, name)
+
+    def geom_ids_of_bodies(self, *body_names: str) -> np.ndarray:
+        """Ids of every geom attached directly to the named bodies (a typical `_object_geom_ids`)."""
+        body_ids = [self.body_id(name) for name in body_names]
+        return np.flatnonzero(np.isin(self.model.geom_bodyid, body_ids))
+
+    @staticmethod
+    def hidden_param_option(options: dict[str, Any]) -> float | None:
+        """The `options={"hidden_param": value}` reset convention that fixes the hidden value of an episode."""
+        value = options.get("hidden_param")
+        return None if value is None else float(value)
+
+    # ------------------------------------------------------------------ internals
+
+    def _sweep(self, duration_s: float, place: Callable[[float], None]) -> None:
+        """Call `place(fraction)` for fraction in (0, 1] before each physics step over `duration_s` (>= 1 step),
+        with the same stability checks as `simulate`."""
+        num_steps = max(1, math.ceil(duration_s / self.model.opt.timestep))
+        for k in range(1, num_steps + 1):
+            place(k / num_steps)
+            self._mj_step(1)
+            if k % self.stability_check_steps == 0 or k == num_steps:
+                self.check_stable()
+
+    def _mj_step(self, num_steps: int) -> None:
+        try:
+            mujoco.mj_step(self.model, self.data, nstep=num_steps)
+        except mujoco.FatalError as error:
+            raise PhysicsUnstable(f"MuJoCo error: {error}") from error
+
+    def _validate_action(self, action: np.ndarray) -> tuple[np.ndarray, bool]:
+        action = np.asarray(action, dtype=np.float32)
+        if action.shape != (self.action_dim,):
+            raise ValueError(f"action must have shape ({self.action_dim},), got {action.shape}")
+        if np.isnan(action).any():
+            raise ValueError(f"action contains NaN: {action}")
+        if np.isinf(action).any():
+            raise ValueError(f"action contains inf: {action}")
+        clipped = np.clip(action, self.action_space.low, self.action_space.high)
+        was_clipped = bool((clipped != action).any())
+        repaired, was_repaired = self._repair_action(clipped)
+        return np.asarray(repaired, dtype=np.float32), was_clipped or was_repaired
+
+    def _observation(self) -> dict[str, np.ndarray]:
+        return {
+            "environment_state": np.stack([self.scene_cloud.points, self._outcome_array]).astype(np.float32),
+            "agent_pos": np.append(self._last_action, np.float32(self._has_outcome)).astype(np.float32),
+        }
+
+    def _info(self, is_success: bool, action_clipped: bool, physics_unstable: bool) -> dict[str, Any]:
+        return {
+            "is_success": bool(is_success),
+            "hidden_param": float(self.hidden_param),
+            "action_clipped": bool(action_clipped),
+            "physics_unstable": bool(physics_unstable),
+        }
+
+    def _name_to_id(self, kind: mujoco.mjtObj, name: str) -> int:
+        index = mujoco.mj_name2id(self.model, kind, name)
+        if index < 0:
+            raise ValueError(f"no {kind.name[6:].lower()} named {name!r} in the model")
+        return index
+
+    def _close_renderers(self) -> None:
+        if self._cloud_camera is not None:
+            self._cloud_camera.close()
+            self._cloud_camera = None
+        if self._view_renderer is not None:
+            self._view_renderer.close()
+            self._view_renderer = None

@@ -1,0 +1,170 @@
+"""Slide Brick: release a brick at the right point so that friction stops it inside a target zone.
+
+The hidden value is the brick-table sliding friction coefficient. A suction hand (a weld to the brick's back
+face) carries the brick along +x: it accelerates smoothly to a fixed speed, cruises, and lets go when it reaches
+the commanded release point; the brick then slides freely and stops by friction (real MuJoCo contact friction,
+stopping distance ~ v^2 / (2 mu g)). Success: the brick comes to rest with its centre inside the green stripe
+across the table at `TARGET_X_M`. The stopping distance after release reveals the friction, so one failed
+attempt tells the policy where to release next.
+
+Action: a 3-D point, the hand position at which the brick is released. Only its x coordinate (along the slide
+direction) matters; y and z are accepted anywhere inside the action box and ignored, because the hand moves on
+the line through the brick's centre. The action box starts where the hand has reached its cruise speed for every
+brick start, so every release sends the brick off at the same speed.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import mujoco
+import numpy as np
+
+from .base import AttemptEnv, PhysicsUnstable, load_asset_model
+
+GRAVITY_M_S2 = 9.81
+
+
+class SlideBrickEnv(AttemptEnv):
+    """Slide a brick of hidden friction into a fixed target zone (see the module docstring)."""
+
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 4}
+    cloud_hidden_geom_groups = (2,)  # the hand (group 2) never occludes the brick in the point cloud
+    cloud_width_px, cloud_height_px = 400, 300  # the brick shows >= 1265 pixels anywhere on its course
+
+    FRICTION_RANGE = (0.2, 0.8)
+    BRICK_START_X_RANGE_M = (-0.03, 0.03)
+    BRICK_START_Y_RANGE_M = (-0.05, 0.05)
+    BRICK_HALF_HEIGHT_M = 0.025
+    HAND_BEHIND_BRICK_M = 0.07  # hand centre behind the brick centre while it holds the brick (from the XML)
+    SLIDE_SPEED_M_S = 1.0
+    ACCELERATION_TIME_S = 0.15  # smooth (half-cosine) ramp from rest to SLIDE_SPEED_M_S
+    TARGET_X_M = 0.35  # centre of the target stripe (the `target_zone` geom)
+    TARGET_HALF_WIDTH_M = 0.02
+    REST_SPEED_M_S = 2e-3  # the brick counts as stopped below this speed ...
+    REST_CHECK_STEPS = 5  # ... checked every this many physics steps ...
+    REST_CHECKS = 2  # ... at this many consecutive checks
+    MAX_SLIDE_TIME_S = 2.0
+    # x: from the first point where the hand is at cruise speed for every start (start + ramp distance) to well
+    # past the zone, so every release reveals the friction and random releases rarely land in the zone; y and z
+    # are ignored (see the module docstring).
+    ACTION_LOW = (0.06, -0.15, 0.0)
+    ACTION_HIGH = (0.55, 0.15, 0.1)
+    EXPERT_TOLERANCE_M = 0.004  # the expert refines its release point until the predicted miss is below this
+    EXPERT_MAX_TRIALS = 4
+
+    def __init__(self, num_points: int = 1200, point_noise_std_m: float = 0.0, render_mode: str | None = "rgb_array"):
+        super().__init__(
+            action_low=self.ACTION_LOW,
+            action_high=self.ACTION_HIGH,
+            num_points=num_points,
+            point_noise_std_m=point_noise_std_m,
+            render_mode=render_mode,
+        )
+        self._model = load_asset_model("slide_brick.xml")
+        self._table_geom = mujoco.mj_name2id(self._model, mujoco.mjtObj.mjOBJ_GEOM, "table")
+        self._brick_body = mujoco.mj_name2id(self._model, mujoco.mjtObj.mjOBJ_BODY, "brick")
+        self._hand_mocap = self._model.body_mocapid[mujoco.mj_name2id(self._model, mujoco.mjtObj.mjOBJ_BODY, "hand")]
+        self._brick_qpos = self._model.jnt_qposadr[self._model.body_jntadr[self._brick_body]]
+        self._brick_qvel = self._model.jnt_dofadr[self._model.body_jntadr[self._brick_body]]
+        self._suction = mujoco.mj_name2id(self._model, mujoco.mjtObj.mjOBJ_EQUALITY, "suction")
+        self._brick_start_m = np.zeros(2)
+        self._start_state = np.zeros(0)
+        self._expert_release_x_m: float | None = None
+
+    # ------------------------------------------------------------------ hooks
+
+    def _sample_instance(self, options: dict[str, Any]) -> float:
+        # Draw every value even when the friction is fixed, so a seed gives the same visible scene for any friction.
+        friction = float(self.np_random.uniform(*self.FRICTION_RANGE))
+        self._brick_start_m = np.array(
+            [self.np_random.uniform(*self.BRICK_START_X_RANGE_M), self.np_random.uniform(*self.BRICK_START_Y_RANGE_M)]
+        )
+        fixed = self.hidden_param_option(options)
+        if fixed is not None and not fixed > 0.0:
+            raise ValueError(f"Slide Brick hidden_param is a friction coefficient and must be > 0, got {fixed}")
+        return friction if fixed is None else fixed
+
+    def _make_model(self) -> mujoco.MjModel:
+        self._model.geom_friction[self._table_geom, 0] = self.hidden_param
+        self._expert_release_x_m = None
+        return self._model
+
+    def _init_scene(self) -> None:
+        x_m, y_m = self._brick_start_m
+        self.data.qpos[self._brick_qpos : self._brick_qpos + 7] = [x_m, y_m, self.BRICK_HALF_HEIGHT_M, 1, 0, 0, 0]
+        self.data.mocap_pos[self._hand_mocap] = [x_m - self.HAND_BEHIND_BRICK_M, y_m, self.BRICK_HALF_HEIGHT_M]
+        self.data.eq_active[self._suction] = 1
+        mujoco.mj_forward(self.model, self.data)
+        self._start_state = self.get_state()
+
+    def _object_geom_ids(self) -> np.ndarray:
+        return self.geom_ids_of_bodies("brick")
+
+    def _execute_attempt(self, action: np.ndarray) -> None:
+        self._slide(release_x_m=float(action[0]))
+
+    def _is_success(self) -> bool:
+        x_m, _, z_m = self.data.xpos[self._brick_body]
+        upright = abs(z_m - self.BRICK_HALF_HEIGHT_M) < 0.005
+        return bool(upright and abs(x_m - self.TARGET_X_M) <= self.TARGET_HALF_WIDTH_M and self._brick_at_rest())
+
+    def expert_action(self) -> np.ndarray:
+        """The release point that lands the brick in the middle of the zone, found by simulating this instance.
+
+        The distance travelled after release barely depends on where the release happens (the brick always
+        leaves at the cruise speed), so the expert measures it once from a trial release and corrects the release
+        point by the miss, repeating a few times (a fixed-point iteration). The result is cached per episode.
+        """
+        if self._expert_release_x_m is None:
+            self._expert_release_x_m = self._solve_release_x_m()
+        x_m, y_m = self._expert_release_x_m, self._brick_start_m[1]
+        action = np.array([x_m, y_m, self.BRICK_HALF_HEIGHT_M], dtype=np.float32)
+        return np.clip(action, self.action_space.low, self.action_space.high)
+
+    # ------------------------------------------------------------------ task physics
+
+    def _slide(self, release_x_m: float) -> None:
+        """Carry the brick along +x from its start, release it at `release_x_m` (hand x), let it slide to rest."""
+        dt_s = self.model.opt.timestep
+        hand = self.data.mocap_pos[self._hand_mocap]
+        time_s = 0.0
+        while hand[0] < release_x_m:
+            time_s += dt_s
+            ramp = min(time_s / self.ACCELERATION_TIME_S, 1.0)
+            speed_m_s = self.SLIDE_SPEED_M_S * 0.5 * (1.0 - np.cos(np.pi * ramp))
+            hand[0] += speed_m_s * dt_s
+            self.simulate(1)
+        self.data.eq_active[self._suction] = 0  # let go; the hand stays where it released the brick
+        checks_at_rest = 0
+        for _ in range(int(self.MAX_SLIDE_TIME_S / (dt_s * self.REST_CHECK_STEPS))):
+            self.simulate(self.REST_CHECK_STEPS)
+            checks_at_rest = checks_at_rest + 1 if self._brick_at_rest() else 0
+            if checks_at_rest >= self.REST_CHECKS:
+                break
+
+    def _brick_at_rest(self) -> bool:
+        velocity = self.data.qvel[self._brick_qvel : self._brick_qvel + 3]
+        return bool(np.linalg.norm(velocity) < self.REST_SPEED_M_S)
+
+    def _solve_release_x_m(self) -> float:
+        """Iterate release <- release + (target - landing) on simulated attempts; restores the current state."""
+        release_x_m = self.TARGET_X_M - self._analytic_travel_m()
+        saved_state = self.get_state()
+        try:
+            for _ in range(self.EXPERT_MAX_TRIALS):
+                self.set_state(self._start_state)
+                self._slide(release_x_m)
+                miss_m = self.TARGET_X_M - self.data.xpos[self._brick_body][0]
+                release_x_m += miss_m
+                if abs(miss_m) < self.EXPERT_TOLERANCE_M:
+                    break
+        except PhysicsUnstable:
+            release_x_m = self.TARGET_X_M - self._analytic_travel_m()  # physics broken: the textbook estimate
+        finally:
+            self.set_state(saved_state)
+        return release_x_m
+
+    def _analytic_travel_m(self) -> float:
+        """Brick-centre travel after release from Coulomb friction: hand offset + v^2 / (2 mu g)."""
+        return self.HAND_BEHIND_BRICK_M + self.SLIDE_SPEED_M_S**2 / (2.0 * self.hidden_param * GRAVITY_M_S2)
