@@ -13,29 +13,25 @@ Action: the 3-D final target of the finger (world frame, metres). Two valid opti
 
 from __future__ import annotations
 
-from typing import Any
-
 import mujoco
 import numpy as np
 
-from .base import AttemptEnv, load_asset_model
+from .base import load_asset_model
+from .finger_push import FingerPushEnv
 
 HINGED, SLIDING = 0, 1
 
 
-class OpenBoxEnv(AttemptEnv):
+class OpenBoxEnv(FingerPushEnv):
     """Open a box lid whose mechanism (hinge or rail) is hidden (see the module docstring)."""
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 4}
     cloud_hidden_geom_groups = (2,)  # the hand (group 2) never occludes the box in the point cloud
+    mode_names = ("hinged", "sliding")
+    hand_start_m = (-0.14, 0.014, 0.084)  # under the tab, next to its flange (the `hand` body in the XML)
 
-    HAND_SPEED_M_S = 0.5
-    SETTLE_STEPS = 100  # physics steps with the hand held at its final point before the outcome is observed
     HINGE_OPEN_RAD = 0.75
     SLIDE_OPEN_M = 0.15  # of the rail's 0.18 m
-    SCENE_SHIFT_RANGE_M = 0.03  # the box, lid and finger start move together by up to this much in x and y
-    # Finger start before the shift (the `hand` body position in the XML) and the action box around the box.
-    HAND_START_M = (-0.14, 0.014, 0.084)
     ACTION_LOW = (-0.35, -0.25, 0.02)
     ACTION_HIGH = (0.1, 0.25, 0.35)
     # Final finger point per mechanism before the shift: up and back along the lid's opening arc / sideways
@@ -43,39 +39,15 @@ class OpenBoxEnv(AttemptEnv):
     EXPERT_TARGETS_M = {HINGED: (-0.03, 0.014, 0.28), SLIDING: (-0.14, 0.204, 0.084)}
 
     def __init__(self, num_points: int = 1200, point_noise_std_m: float = 0.0, render_mode: str | None = "rgb_array"):
-        super().__init__(
-            action_low=self.ACTION_LOW,
-            action_high=self.ACTION_HIGH,
-            num_points=num_points,
-            point_noise_std_m=point_noise_std_m,
-            render_mode=render_mode,
-        )
-        self._model = load_asset_model("open_box.xml")
-        joint = lambda name: mujoco.mj_name2id(self._model, mujoco.mjtObj.mjOBJ_JOINT, name)  # noqa: E731
-        self._hinge_qpos = self._model.jnt_qposadr[joint("lid_hinge")]
-        self._slide_qpos = self._model.jnt_qposadr[joint("lid_slide")]
+        model = load_asset_model("open_box.xml")
+        super().__init__(model, self.ACTION_LOW, self.ACTION_HIGH, num_points, point_noise_std_m, render_mode)
+        joint = lambda name: mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, name)  # noqa: E731
+        self._hinge_qpos = model.jnt_qposadr[joint("lid_hinge")]
+        self._slide_qpos = model.jnt_qposadr[joint("lid_slide")]
         self._locks = {
-            mode: mujoco.mj_name2id(self._model, mujoco.mjtObj.mjOBJ_EQUALITY, name)
+            mode: mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_EQUALITY, name)
             for mode, name in ((HINGED, "lock_slide"), (SLIDING, "lock_hinge"))
         }
-        self._hand_actuators = np.array(
-            [mujoco.mj_name2id(self._model, mujoco.mjtObj.mjOBJ_ACTUATOR, f"hand_{axis}") for axis in "xyz"]
-        )
-        self._scene = mujoco.mj_name2id(self._model, mujoco.mjtObj.mjOBJ_BODY, "scene")
-        self._shift_m = np.zeros(3)
-
-    def _sample_instance(self, options: dict[str, Any]) -> float:
-        # Both draws always happen, so a seed gives the same visible scene for either mechanism.
-        mode = int(self.np_random.integers(2))
-        self._shift_m = np.append(self.np_random.uniform(-1.0, 1.0, size=2) * self.SCENE_SHIFT_RANGE_M, 0.0)
-        fixed = self.hidden_param_option(options)
-        if fixed is not None and fixed not in (HINGED, SLIDING):
-            raise ValueError(f"Open Box hidden_param must be {HINGED} (hinged) or {SLIDING} (sliding), got {fixed}")
-        return mode if fixed is None else int(fixed)
-
-    def _make_model(self) -> mujoco.MjModel:
-        self._model.body_pos[self._scene] = self._shift_m
-        return self._model
 
     def _init_scene(self) -> None:
         for mode, lock in self._locks.items():
@@ -84,12 +56,6 @@ class OpenBoxEnv(AttemptEnv):
     def _object_geom_ids(self) -> np.ndarray:
         return self.geom_ids_of_bodies("box", "lid")
 
-    def _execute_attempt(self, action: np.ndarray) -> None:
-        # The servo setpoints are the slide-joint displacements from the finger's (shifted) start.
-        start_m = np.asarray(self.HAND_START_M) + self._shift_m
-        self.move_actuators(self._hand_actuators, action - start_m, self.HAND_SPEED_M_S)
-        self.simulate(self.SETTLE_STEPS)
-
     def _is_success(self) -> bool:
         hinge_rad = self.data.qpos[self._hinge_qpos]
         slide_m = self.data.qpos[self._slide_qpos]
@@ -97,4 +63,4 @@ class OpenBoxEnv(AttemptEnv):
 
     def expert_action(self) -> np.ndarray:
         """The final finger point that opens this mechanism."""
-        return (np.asarray(self.EXPERT_TARGETS_M[int(self.hidden_param)]) + self._shift_m).astype(np.float32)
+        return (np.asarray(self.EXPERT_TARGETS_M[int(self.hidden_param)]) + self.shift_m).astype(np.float32)

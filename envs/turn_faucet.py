@@ -14,78 +14,43 @@ Action: the 3-D final target of the finger (world frame, metres). Two valid opti
 
 from __future__ import annotations
 
-from typing import Any
-
 import mujoco
 import numpy as np
 
-from .base import AttemptEnv, load_asset_model
+from .base import load_asset_model
+from .finger_push import FingerPushEnv
 
 COUNTERCLOCKWISE, CLOCKWISE = 0, 1
 
 
-class TurnFaucetEnv(AttemptEnv):
+class TurnFaucetEnv(FingerPushEnv):
     """Turn a faucet lever whose direction is hidden (see the module docstring)."""
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 4}
     cloud_hidden_geom_groups = (2,)  # the hand (group 2) never occludes the handle in the point cloud
+    mode_names = ("counterclockwise", "clockwise")
+    hand_start_m = (-0.1, 0.0, 0.169)  # in the lever's slot, 10 cm from the pivot (the `hand` body in the XML)
 
+    PIVOT_M = (0.0, 0.0, 0.15)  # before the shift
     TURN_RANGE_RAD = 1.2  # the pivot turns from 0 to +-TURN_RANGE_RAD
     OPEN_ANGLE_RAD = 0.7
-    HAND_SPEED_M_S = 0.5
-    SETTLE_STEPS = 100  # physics steps with the hand held at its final point before the outcome is observed
-    SCENE_SHIFT_RANGE_M = 0.03  # the faucet and the finger start move together by up to this much in x and y
-    # Before the shift: finger start (the `hand` body position in the XML: in the slot, 10 cm from the pivot),
-    # the pivot, and the action box.
-    HAND_START_M = (-0.1, 0.0, 0.169)
-    PIVOT_M = (0.0, 0.0, 0.15)
     ACTION_LOW = (-0.3, -0.25, 0.1)
     ACTION_HIGH = (0.1, 0.25, 0.4)
     EXPERT_ANGLE_RAD = 1.0  # the expert moves the finger to the slot's position with the lever turned this far
 
     def __init__(self, num_points: int = 1200, point_noise_std_m: float = 0.0, render_mode: str | None = "rgb_array"):
-        super().__init__(
-            action_low=self.ACTION_LOW,
-            action_high=self.ACTION_HIGH,
-            num_points=num_points,
-            point_noise_std_m=point_noise_std_m,
-            render_mode=render_mode,
-        )
-        self._model = load_asset_model("turn_faucet.xml")
-        self._pivot = mujoco.mj_name2id(self._model, mujoco.mjtObj.mjOBJ_JOINT, "pivot")
-        self._pivot_qpos = self._model.jnt_qposadr[self._pivot]
-        self._hand_actuators = np.array(
-            [mujoco.mj_name2id(self._model, mujoco.mjtObj.mjOBJ_ACTUATOR, f"hand_{axis}") for axis in "xyz"]
-        )
-        self._scene = mujoco.mj_name2id(self._model, mujoco.mjtObj.mjOBJ_BODY, "scene")
-        self._shift_m = np.zeros(3)
-
-    def _sample_instance(self, options: dict[str, Any]) -> float:
-        # Both draws always happen, so a seed gives the same visible scene for either direction.
-        mode = int(self.np_random.integers(2))
-        self._shift_m = np.append(self.np_random.uniform(-1.0, 1.0, size=2) * self.SCENE_SHIFT_RANGE_M, 0.0)
-        fixed = self.hidden_param_option(options)
-        if fixed is not None and fixed not in (COUNTERCLOCKWISE, CLOCKWISE):
-            raise ValueError(
-                f"Turn Faucet hidden_param must be {COUNTERCLOCKWISE} (counterclockwise) or {CLOCKWISE} (clockwise), "
-                f"got {fixed}"
-            )
-        return mode if fixed is None else int(fixed)
+        model = load_asset_model("turn_faucet.xml")
+        super().__init__(model, self.ACTION_LOW, self.ACTION_HIGH, num_points, point_noise_std_m, render_mode)
+        self._pivot = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, "pivot")
+        self._pivot_qpos = model.jnt_qposadr[self._pivot]
 
     def _make_model(self) -> mujoco.MjModel:
         sign = 1.0 if int(self.hidden_param) == COUNTERCLOCKWISE else -1.0
         self._model.jnt_range[self._pivot] = sorted((0.0, sign * self.TURN_RANGE_RAD))
-        self._model.body_pos[self._scene] = self._shift_m
-        return self._model
+        return super()._make_model()
 
     def _object_geom_ids(self) -> np.ndarray:
         return self.geom_ids_of_bodies("handle")
-
-    def _execute_attempt(self, action: np.ndarray) -> None:
-        # The servo setpoints are the slide-joint displacements from the finger's (shifted) start.
-        start_m = np.asarray(self.HAND_START_M) + self._shift_m
-        self.move_actuators(self._hand_actuators, action - start_m, self.HAND_SPEED_M_S)
-        self.simulate(self.SETTLE_STEPS)
 
     def _is_success(self) -> bool:
         return bool(abs(self.data.qpos[self._pivot_qpos]) >= self.OPEN_ANGLE_RAD)
@@ -94,7 +59,7 @@ class TurnFaucetEnv(AttemptEnv):
         """The finger's start point rotated about the pivot by `EXPERT_ANGLE_RAD` in the lever's direction."""
         sign = 1.0 if int(self.hidden_param) == COUNTERCLOCKWISE else -1.0
         angle_rad = sign * self.EXPERT_ANGLE_RAD
-        offset = np.subtract(self.HAND_START_M, self.PIVOT_M)
+        offset = np.subtract(self.hand_start_m, self.PIVOT_M)
         cos, sin = np.cos(angle_rad), np.sin(angle_rad)
         rotated = [cos * offset[0] - sin * offset[1], sin * offset[0] + cos * offset[1], offset[2]]
-        return (np.asarray(self.PIVOT_M) + rotated + self._shift_m).astype(np.float32)
+        return (np.asarray(self.PIVOT_M) + rotated + self.shift_m).astype(np.float32)

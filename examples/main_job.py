@@ -57,8 +57,9 @@ def main() -> None:
     parser.add_argument("--episodes", type=int, default=600, help="training episodes to generate")
     parser.add_argument("--attempts", type=int, default=10, help="attempts (frames) per training episode")
     parser.add_argument("--expert-fraction", type=float, default=0.3)
-    parser.add_argument("--num-points", type=int, default=512)
-    parser.add_argument("--steps", type=int, default=1500, help="meta-training steps")
+    parser.add_argument("--num-points", type=int, default=256)
+    parser.add_argument("--history-length", type=int, default=4, help="attempts of history per training sample")
+    parser.add_argument("--steps", type=int, default=1000, help="meta-training steps")
     parser.add_argument("--batch-size", type=int, default=16)
     parser.add_argument("--eval-episodes", type=int, default=200)
     parser.add_argument("--eval-batch-size", type=int, default=50)
@@ -80,7 +81,7 @@ def main() -> None:
                      "--seed", str(args.seed), "--num-points", str(args.num_points), "--workers", str(args.workers)],
         workdir / "generate.log", timings)
     run("train", ["lerobot-train", "--policy.type=scout", "--policy.preset=cpu", f"--policy.num_points={args.num_points}",
-                  "--policy.device=cpu", "--policy.push_to_hub=false", f"--dataset.repo_id=local/scout_{env_type}",
+                  f"--policy.history_length={args.history_length}", "--policy.device=cpu", "--policy.push_to_hub=false", f"--dataset.repo_id=local/{env_type}",
                   f"--dataset.root={dataset}", f"--steps={args.steps}", f"--save_freq={args.steps}", "--log_freq=100",
                   f"--batch_size={args.batch_size}", f"--num_workers={args.workers}", f"--seed={args.seed}",
                   f"--output_dir={train_dir}"],
