@@ -61,7 +61,7 @@ def convert(input_dir: Path, root: Path, repo_id: str | None = None, fps: int = 
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description="Convert a folder of rollout-format .npz episodes to a LeRobotDataset.")
+    parser = argparse.ArgumentParser(description="Convert rollout-format .npz episodes to a LeRobotDataset.")
     parser.add_argument("--input", required=True, type=Path, help="folder of *.npz episode files")
     parser.add_argument("--root", required=True, type=Path, help="output dataset folder (must not exist)")
     parser.add_argument("--repo-id", default=None, help="dataset repo id (default: local/<root name>)")

@@ -3,7 +3,8 @@
 Every episode is one task instance (one hidden value) and `attempts_per_episode` frames. At each frame the
 generator records the observation, labels it with the privileged `expert_action()` for the current scene
 (the training target, docs/interaction_contract.md), then executes either that expert action (probability
-`expert_fraction`) or an informative failure: an action drawn uniformly from the action space whose position
+`expert_fraction`) or an informative failure (mostly a random point on the observed object, else uniform in the
+action space; see `random_failure_action`) whose position
 part is at least `MIN_FAILURE_DISTANCE_M` from the expert's, so histories contain the mispredicted attempts
 the policy must learn to adapt from (paper, "Offline Data Generation"). Episodes keep all their frames after a
 success, so every episode has the same length.
@@ -42,11 +43,13 @@ from lerobot_scout.envs import NAMESPACE, TASKS
 # A random attempt whose position is closer than this to the expert's is redrawn: it would often succeed by
 # chance and tell the model little about the hidden value (HAVE avoids +-0.1 of the CoM for the same reason).
 MIN_FAILURE_DISTANCE_M = 0.05
+ON_OBJECT_FRACTION = 0.75
+ON_OBJECT_JITTER_M = 0.01
 _MAX_REJECTIONS = 10_000
 # Fault injection for the tests: a worker process dies (os._exit) when it reaches this episode index.
 FAULT_EPISODE_ENV = "SCOUT_GENERATE_FAULT_EPISODE"
-# Episodes per task sent to a worker: a chunk costs ~1 s at most, so load stays balanced and an interrupted run
-# waits little for the chunks in flight, while the process round trip (~1 ms) stays negligible.
+# Episodes per task sent to a worker: a chunk is ~1 s of work at 10 attempts per episode, so load stays balanced and
+# an interrupted run has little to throw away, while the process round trip (~1 ms) stays negligible.
 _MAX_CHUNK_EPISODES = 2
 
 _env_cache: dict[tuple, gym.Env] = {}  # one env per process and configuration, reused across episodes
@@ -61,11 +64,18 @@ def _get_env(task: str, num_points: int, point_noise_std_m: float) -> gym.Env:
     return _env_cache[key]
 
 
-def random_failure_action(rng: np.random.Generator, low: np.ndarray, high: np.ndarray,
-                          expert: np.ndarray) -> np.ndarray:
-    """Uniform in [low, high], redrawn while its position part (first 3 dims) is near the expert's."""
+def random_failure_action(rng: np.random.Generator, low: np.ndarray, high: np.ndarray, expert: np.ndarray,
+                          scene_points: np.ndarray) -> np.ndarray:
+    """A failed attempt that still tells something: with probability `ON_OBJECT_FRACTION` its position is a
+    random point of the observed object (plus `ON_OBJECT_JITTER_M` noise), otherwise uniform in [low, high];
+    redrawn while its position part (first 3 dims) is near the expert's. Uniform actions alone mostly miss a
+    bar entirely, an outcome that says nothing about the hidden value, and a policy's own mistakes touch it."""
     for _ in range(_MAX_REJECTIONS):
-        action = rng.uniform(low, high).astype(np.float32)
+        action = rng.uniform(low, high)
+        if rng.random() < ON_OBJECT_FRACTION:
+            point = scene_points[rng.integers(len(scene_points))]
+            action[:3] = point + rng.normal(0.0, ON_OBJECT_JITTER_M, size=3)
+        action = np.clip(action, low, high).astype(np.float32)
         if np.linalg.norm(action[:3] - expert[:3]) >= MIN_FAILURE_DISTANCE_M:
             return action
     raise RuntimeError(f"no action at least {MIN_FAILURE_DISTANCE_M} m from the expert in {_MAX_REJECTIONS} draws")
@@ -92,7 +102,8 @@ def generate_episode(index: int, task: str, seed: int, attempts: int, expert_fra
         if rng.random() < expert_fraction:
             executed = action[t]
         else:
-            executed = random_failure_action(rng, env.action_space.low, env.action_space.high, action[t])
+            executed = random_failure_action(rng, env.action_space.low, env.action_space.high, action[t],
+                                             observation["environment_state"][0])
         observation, reward[t], _, _, info = env.step(executed)
         success[t] = info["is_success"]
         hidden_param[t] = info["hidden_param"]

@@ -45,7 +45,8 @@ class ScoutConfig(PreTrainedConfig):
             tabletop scenes span tenths of a metre, which would leave the embeddings dominated by biases).
         num_components: K mixture components per token (4 for continuous hidden values, 2 for binary ones).
         gmm_position_std_m, gmm_direction_std: the fixed standard deviations of the mixture components.
-        inner_steps: inner-loop steps during meta-training. eval_inner_steps: steps in `select_action`.
+        inner_steps: inner-loop steps during meta-training. eval_inner_steps: steps in `select_action`
+            (None: the same as `inner_steps`; more steps than trained with can overshoot).
         inner_lr: alpha, the inner-loop step size on q.
         first_order: drop second-order terms in meta-training (cheaper; E and f then get no gradient from
             the outer loss, only from the reconstruction loss if enabled).
@@ -85,7 +86,7 @@ class ScoutConfig(PreTrainedConfig):
     gmm_direction_std: float = 0.25
 
     inner_steps: int | None = None
-    eval_inner_steps: int = 5
+    eval_inner_steps: int | None = None
     inner_lr: float = 1.0
     first_order: bool = False
     dynamics_loss_weight: float = 1.0
@@ -133,6 +134,8 @@ class ScoutConfig(PreTrainedConfig):
             raise ValueError(f"group_size={self.group_size} exceeds num_points={self.num_points}")
         if self.d_model % self.num_heads:
             raise ValueError(f"d_model={self.d_model} must be divisible by num_heads={self.num_heads}")
+        if self.eval_inner_steps is None:
+            self.eval_inner_steps = self.inner_steps
         if self.inner_steps < 0 or self.eval_inner_steps < 0:
             raise ValueError("inner_steps and eval_inner_steps must be >= 0")
 

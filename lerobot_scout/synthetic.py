@@ -12,6 +12,7 @@ from __future__ import annotations
 import numpy as np
 
 from lerobot_scout.converters.rollout_format import Episode
+from lerobot_scout.envs.base import attempt_reward
 
 TASK = "pick up the bar level (synthetic)"
 LIFT_HEIGHT_M = 0.1
@@ -59,7 +60,7 @@ def generate_episode(rng: np.random.Generator, num_points: int = 256, attempts: 
             executed = (center + s * axis + [0, 0, 0.015]).astype(np.float32)
         grasp_s = float(np.dot(executed - center, axis))
         success[t] = abs(grasp_s - com_offset_m) < SUCCESS_TOLERANCE_M
-        reward[t] = float(success[t])
+        reward[t] = attempt_reward(bool(success[t]))
         if t + 1 < attempts:
             tilt = float(np.clip(TILT_RAD_PER_M * (com_offset_m - grasp_s), -MAX_TILT_RAD, MAX_TILT_RAD))
             local = rng.uniform([-length_m / 2, -0.015, -0.015], [length_m / 2, 0.015, 0.015], size=(num_points, 3))

@@ -16,6 +16,7 @@ import numpy as np  # noqa: E402
 import pytest  # noqa: E402
 
 import lerobot_scout.envs  # noqa: E402,F401  (registers the gym ids)
+from lerobot_scout.envs.base import attempt_reward  # noqa: E402
 
 GRAVITY_M_S2 = 9.81
 BINARY_TASKS = {"OpenBox-v0": "lid", "TurnFaucet-v0": "handle"}  # task -> the body the hand must move
@@ -77,8 +78,8 @@ def test_slide_brick_expert_at_the_ends_of_the_friction_range(friction: float) -
     env = make("SlideBrick-v0")
     for seed in range(3):
         env.reset(seed=seed, options={"hidden_param": friction})
-        _, _, terminated, _, info = env.step(env.unwrapped.expert_action())
-        assert info["is_success"] and terminated
+        _, reward, terminated, _, info = env.step(env.unwrapped.expert_action())
+        assert info["is_success"] and terminated and reward == attempt_reward(True)
     env.close()
 
 
