@@ -78,6 +78,21 @@ def test_lerobot_train_then_from_pretrained(dataset_root: Path, tmp_path: Path) 
     assert torch.equal(actions[0], actions[1])
 
 
+def test_lerobot_train_on_a_generated_mujoco_dataset(tmp_path: Path) -> None:
+    """End to end on the real task data path: scout-generate's writer -> stock loader -> lerobot-train."""
+    from lerobot_scout.converters.generate import generate_dataset
+
+    root = generate_dataset("PickBar-v0", tmp_path / "pick_bar", num_episodes=3, attempts_per_episode=3, seed=0,
+                            num_points=64, workers=1, progress=False)
+    run_cli(
+        "lerobot-train", "--policy.type=scout", "--policy.num_points=64", "--policy.history_length=2",
+        "--policy.num_groups=8", "--policy.group_size=8", "--policy.device=cpu", "--policy.push_to_hub=false",
+        "--dataset.repo_id=local/pick_bar", f"--dataset.root={root}", "--steps=2", "--save_freq=2", "--log_freq=1",
+        "--batch_size=4", "--num_workers=0", f"--output_dir={tmp_path / 'train'}", cwd=tmp_path,
+    )
+    assert ScoutPolicy.from_pretrained(tmp_path / "train" / "checkpoints" / "last" / "pretrained_model").config.num_points == 64
+
+
 def test_plugin_is_importable_without_its_dependencies_in_sys_argv() -> None:
     """What LeRobot's plugin scan does: import the distribution's name as a module."""
     code = "import importlib; importlib.import_module('lerobot_policy_scout'); " \
