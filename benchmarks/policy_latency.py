@@ -42,8 +42,10 @@ def select_action_ms(policy: ScoutPolicy, history: int, repeats: int, num_points
     for _ in range(repeats):
         policy.reset()
         with torch.inference_mode():
+            policy.config.adapt_belief = False  # filling the buffer records the same attempts, only faster
             for frame in episode[:history]:
                 policy.select_action(frame)
+            policy.config.adapt_belief = True
             start = time.perf_counter()
             policy.select_action(episode[history])  # adapts over `history` attempts
             times.append(time.perf_counter() - start)
@@ -76,13 +78,14 @@ def main() -> None:
     parser.add_argument("--repeats", type=int, default=7)
     parser.add_argument("--batch-size", type=int, default=16, help="meta-training batch (cpu preset)")
     parser.add_argument("--paper-batch-size", type=int, default=2, help="meta-training batch (paper preset)")
+    parser.add_argument("--ks", type=int, nargs="+", default=[1, 5], help="inner steps to time")
     args = parser.parse_args()
     torch.manual_seed(0)
     print(f"torch {torch.__version__}, {torch.get_num_threads()} threads, N={args.num_points} points")
     print(f"{'preset':<7} {'k':>2} {'attempts':>8} {'select_action ms':>17}")
     for preset in args.presets:
         repeats = args.repeats if preset == "cpu" else max(2, args.repeats // 3)
-        for k in (1, 5):
+        for k in args.ks:
             policy = make_policy(preset, args.num_points, eval_inner_steps=k).eval()
             for history in (1, 5, 20):
                 ms = select_action_ms(policy, history, repeats, args.num_points)
