@@ -50,6 +50,8 @@ def test_adapted_belief_beats_initial_belief_on_held_out_episodes() -> None:
         nll_initial = model.policy(model.initial_beliefs(100), query).nll(held_out["action"])
     gain = (nll_initial - nll_adapted).mean().item()
     p_value = wilcoxon(nll_initial.numpy(), nll_adapted.numpy(), alternative="greater").pvalue
+    print(f"held-out NLL adapted {nll_adapted.mean():.2f}, q0 {nll_initial.mean():.2f}, gain {gain:.2f} nats, "
+          f"Wilcoxon p = {p_value:.2g}")
     assert (inner[-1] < inner[0]).float().mean() > 0.9  # the inner loop fits the outcomes it saw
     assert gain >= 1.0, f"adaptation gained only {gain:.2f} nats"
     assert p_value < 1e-3, p_value
