@@ -84,7 +84,7 @@ def test_adaptation_can_be_switched_off() -> None:
     frames = episode_frames(0, attempts=4)
     policy.config.adapt_belief = False
     frozen = run_episode(policy, frames)
-    assert all(len(buffer) == 0 for buffer in policy._attempts) is False  # attempts are still recorded
+    assert any(len(buffer) for buffer in policy._attempts)  # attempts are still recorded, just not used
     policy.reset()
     reference = torch.stack([run_episode(policy, [f])[0] for f in frames])  # no history at all
     assert torch.equal(frozen, reference)
