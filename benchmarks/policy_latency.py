@@ -16,8 +16,8 @@ import time
 import torch
 from lerobot.configs.types import FeatureType, PolicyFeature
 
-from lerobot_scout.configuration_scout import ScoutConfig
-from lerobot_scout.modeling_scout import ScoutPolicy
+from lerobot_scout.policies.scout.configuration_scout import ScoutConfig
+from lerobot_scout.policies.scout.modeling_scout import ScoutPolicy
 from lerobot_scout.synthetic import generate_episodes
 
 

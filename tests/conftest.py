@@ -11,7 +11,7 @@ import pytest  # noqa: E402
 import torch  # noqa: E402
 from lerobot.configs.types import FeatureType, PolicyFeature  # noqa: E402
 
-from lerobot_scout.configuration_scout import ScoutConfig  # noqa: E402
+from lerobot_scout.policies.scout.configuration_scout import ScoutConfig  # noqa: E402
 from lerobot_scout.synthetic import generate_episodes  # noqa: E402
 
 SMALL_POINTS = 96

@@ -1,5 +1,5 @@
 """Ambiguous Door: the expert opens every door, random actions rarely do, the mode shows only in the flow, and the
-flow is the door's real rigid motion (see envs/ambiguous_door.py)."""
+flow is the door's real rigid motion (see lerobot_scout/envs/ambiguous_door.py)."""
 
 import os
 

@@ -12,7 +12,7 @@ from __future__ import annotations
 import torch
 from scipy.stats import wilcoxon
 
-from lerobot_scout.modeling_scout import ScoutPolicy
+from lerobot_scout.policies.scout.modeling_scout import ScoutPolicy
 
 from conftest import small_config, synthetic_batch
 

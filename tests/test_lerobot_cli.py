@@ -12,7 +12,7 @@ import torch
 from lerobot.datasets.lerobot_dataset import LeRobotDataset
 
 from lerobot_scout.converters.lerobot_writer import write_dataset
-from lerobot_scout.modeling_scout import ScoutPolicy
+from lerobot_scout.policies.scout.modeling_scout import ScoutPolicy
 from lerobot_scout.synthetic import generate_episodes
 
 NUM_POINTS = 96

@@ -11,7 +11,7 @@ from lerobot.policies.factory import make_pre_post_processors
 
 from lerobot_scout.envs import TASKS
 from lerobot_scout.envs.lerobot_config import ENV_CONFIGS
-from lerobot_scout.modeling_scout import ScoutPolicy
+from lerobot_scout.policies.scout.modeling_scout import ScoutPolicy
 
 from conftest import small_config
 from test_lerobot_cli import run_cli

@@ -19,8 +19,8 @@ def test_wheel_contains_only_namespaced_packages(tmp_path: Path) -> None:
     top_level = {n.split("/")[0] for n in names if not n.split("/")[0].endswith(".dist-info")}
     assert top_level == {"lerobot_scout", "lerobot_policy_scout"}, top_level
     for required in ("lerobot_scout/envs/__init__.py", "lerobot_scout/converters/lerobot_writer.py",
-                     "lerobot_scout/configuration_scout.py", "lerobot_scout/modeling_scout.py",
-                     "lerobot_scout/processor_scout.py", "lerobot_policy_scout/__init__.py"):
+                     "lerobot_scout/policies/scout/configuration_scout.py", "lerobot_scout/policies/scout/modeling_scout.py",
+                     "lerobot_scout/policies/scout/processor_scout.py", "lerobot_policy_scout/__init__.py"):
         assert required in names, required
     assert any(n.startswith("lerobot_scout/envs/assets/") and n.endswith(".xml") for n in names)
 

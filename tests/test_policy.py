@@ -11,8 +11,8 @@ from lerobot.configs.policies import PreTrainedConfig
 from lerobot.policies.act.configuration_act import ACTConfig
 from lerobot.policies.factory import get_policy_class, make_pre_post_processors
 
-from lerobot_scout.configuration_scout import ScoutConfig
-from lerobot_scout.modeling_scout import ScoutPolicy
+from lerobot_scout.policies.scout.configuration_scout import ScoutConfig
+from lerobot_scout.policies.scout.modeling_scout import ScoutPolicy
 from lerobot_scout.synthetic import generate_episodes
 
 from conftest import SMALL_POINTS, contract_features, small_config, synthetic_batch
@@ -46,6 +46,16 @@ def run_episode(policy: ScoutPolicy, frames: list[dict]) -> torch.Tensor:
         return torch.stack([policy.select_action(f) for f in frames])
 
 
+def actions_without_history(policy: ScoutPolicy, frames: list[dict]) -> torch.Tensor:
+    """Each frame acted on from an empty buffer (reset before every frame): the q0 action of every scene."""
+    actions = []
+    for frame in frames:
+        policy.reset()
+        actions.append(run_episode(policy, [frame])[0])
+    policy.reset()
+    return torch.stack(actions)
+
+
 def test_registered_with_lerobot() -> None:
     assert "scout" in PreTrainedConfig.get_known_choices()
     assert get_policy_class("scout") is ScoutPolicy
@@ -61,11 +71,25 @@ def test_forward_returns_loss_and_logs() -> None:
 
 
 def test_padding_masks_remove_attempts() -> None:
-    policy = ScoutPolicy(small_config())
+    """Padded frames (before the episode start) must not reach the loss: replacing them changes nothing."""
+    torch.manual_seed(0)
+    policy = ScoutPolicy(small_config(inner_lr=0.5))
     batch = synthetic_batch(2, 4)
-    batch["observation.environment_state_is_pad"] = torch.tensor([[True, True, False, False, False]] * 2)
-    _, logs = policy.forward(batch)
-    assert logs["history_attempts"] == 2.0
+    garbage = synthetic_batch(2, 4, seed=9)
+    swapped = {k: v.clone() for k, v in batch.items()}
+    for key in ("observation.environment_state", "observation.state"):
+        swapped[key][:, :2] = garbage[key][:, :2]  # frames 0 and 1 come from other episodes
+    unpadded_loss, _ = policy.forward(batch)
+    swapped_unpadded_loss, _ = policy.forward(swapped)
+    assert not torch.allclose(unpadded_loss, swapped_unpadded_loss)  # unpadded, frames 0 and 1 do matter
+    pad = torch.tensor([[True, True, False, False, False]] * 2)
+    for key in ("observation.environment_state_is_pad", "observation.state_is_pad"):
+        batch[key] = swapped[key] = pad
+    padded_loss, logs = policy.forward(batch)
+    swapped_padded_loss, _ = policy.forward(swapped)
+    assert logs["history_attempts"] == 2.0  # attempts 2->3 and 3->4 remain
+    torch.testing.assert_close(padded_loss, swapped_padded_loss, rtol=1e-6, atol=1e-6)
+    assert not torch.allclose(padded_loss, unpadded_loss)
 
 
 @pytest.mark.parametrize("mode", ["inference_mode", "no_grad"])
@@ -74,20 +98,31 @@ def test_select_action_inside_inference_contexts(mode: str) -> None:
     context = torch.inference_mode() if mode == "inference_mode" else torch.no_grad()
     with context:
         actions = [policy.select_action(f) for f in episode_frames(0, attempts=4, num_envs=2)]
-    assert all(a.shape == (2, 3) and torch.isfinite(a).all() for a in actions)
-    assert len(policy._attempts[0]) == 3  # three outcomes observed after the first frame
-    assert not torch.equal(actions[0], actions[-1])  # adaptation moved the action
+    actions = torch.stack(actions)
+    assert actions.shape == (4, 2, 3) and torch.isfinite(actions).all()
+    # Adaptation moved the action: the same frames acted on from q0 (no history) give other actions from the
+    # second frame on, and the same ones at the first frame (nothing observed yet).
+    unadapted = actions_without_history(policy, episode_frames(0, attempts=4, num_envs=2))
+    assert torch.equal(actions[0], unadapted[0])
+    for t in range(1, 4):
+        assert not torch.allclose(actions[t], unadapted[t], atol=1e-4), f"frame {t}: adaptation changed nothing"
 
 
 def test_adaptation_can_be_switched_off() -> None:
-    policy = trained_looking_policy()
+    """adapt_belief=False (the no-adaptation ablation) acts from q0 at every frame, whatever the history."""
     frames = episode_frames(0, attempts=4)
-    policy.config.adapt_belief = False
-    frozen = run_episode(policy, frames)
-    assert any(len(buffer) for buffer in policy._attempts)  # attempts are still recorded, just not used
-    policy.reset()
-    reference = torch.stack([run_episode(policy, [f])[0] for f in frames])  # no history at all
-    assert torch.equal(frozen, reference)
+    adapting = trained_looking_policy()
+    adapted = run_episode(adapting, frames)
+    unadapted = actions_without_history(adapting, frames)
+    assert not torch.allclose(adapted[1:], unadapted[1:], atol=1e-4)  # with the flag on, the history matters
+    frozen_policy = trained_looking_policy(adapt_belief=False)
+    assert frozen_policy.config.adapt_belief is False
+    frozen = run_episode(frozen_policy, frames)
+    assert torch.equal(frozen, unadapted)
+    # The flag of a loaded checkpoint can be switched off after loading, as the ablation does.
+    adapting.reset()
+    adapting.config.adapt_belief = False
+    assert torch.equal(run_episode(adapting, frames), unadapted)
 
 
 def test_batched_envs_stay_independent() -> None:
@@ -100,18 +135,24 @@ def test_batched_envs_stay_independent() -> None:
         assert torch.allclose(together[:, b], solo[:, 0], atol=1e-5)
 
 
+def replayed_episode_frames(seed: int, attempts: int = 5) -> list[dict]:
+    """An episode whose first frame already carries outcome flag 1 (a robot adapter or a replay that starts
+    mid-history can send this): only `reset()` then separates it from the previous episode."""
+    frames = episode_frames(seed, attempts=attempts)
+    frames[0]["observation.state"][:, -1] = 1.0
+    return frames
+
+
 def test_reset_isolates_episodes() -> None:
+    fresh = run_episode(trained_looking_policy(), replayed_episode_frames(2))
     policy = trained_looking_policy()
     run_episode(policy, episode_frames(1, attempts=5))
     policy.reset()
-    after_reset = run_episode(policy, episode_frames(2, attempts=5))
-    assert torch.equal(after_reset, run_episode(trained_looking_policy(), episode_frames(2, attempts=5)))
-    # Without reset, the old attempts would be in the buffer and the actions would differ.
+    assert torch.equal(run_episode(policy, replayed_episode_frames(2)), fresh)
+    # Without reset() the first episode's attempts and last scene would leak in: the test can tell.
     leaky = trained_looking_policy()
     run_episode(leaky, episode_frames(1, attempts=5))
-    frames = episode_frames(2, attempts=5)
-    frames[0]["observation.state"][:, -1] = 1.0  # pretend the new episode's first frame carries an outcome
-    assert not torch.equal(run_episode(leaky, frames)[1:], after_reset[1:])
+    assert not torch.allclose(run_episode(leaky, replayed_episode_frames(2)), fresh, atol=1e-4)
 
 
 def test_outcome_flag_zero_restarts_an_env_buffer() -> None:

@@ -15,7 +15,7 @@ from lerobot.policies.pretrained import PreTrainedPolicy
 from lerobot.utils.constants import ACTION, OBS_ENV_STATE, OBS_STATE
 from torch import Tensor
 
-from lerobot_scout.configuration_scout import ScoutConfig
+from lerobot_scout.policies.scout.configuration_scout import ScoutConfig
 from lerobot_scout.core import AttemptHistory, ScoutModel, SceneTokens
 
 

@@ -23,7 +23,7 @@ from lerobot.processor import (
 from lerobot.processor.converters import policy_action_to_transition, transition_to_policy_action
 from lerobot.utils.constants import POLICY_POSTPROCESSOR_DEFAULT_NAME, POLICY_PREPROCESSOR_DEFAULT_NAME
 
-from lerobot_scout.configuration_scout import ScoutConfig
+from lerobot_scout.policies.scout.configuration_scout import ScoutConfig
 
 
 def make_scout_pre_post_processors(
