@@ -3,7 +3,7 @@ per task and worker count. `attempts/s` is end to end (worker start-up and the f
 `steady` is the rate between the arrivals of episodes E/4 and 3E/4 at the writer (start-up and the drain of the
 last chunks excluded, the same number of chunks in flight at both ends), which is what a long run approaches.
 
-Usage: python benchmarks/generation_speed.py [--task PickBar-v0] [--episodes 20] [--attempts 10] [--workers 1 2]
+Usage: python benchmarks/generation_speed.py [--task PickBar-v1] [--episodes 20] [--attempts 10] [--workers 1 2]
 """
 
 from __future__ import annotations

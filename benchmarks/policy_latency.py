@@ -2,9 +2,10 @@
 
     python benchmarks/policy_latency.py [--presets cpu paper] [--repeats 10]
 
-Latency is the median wall time of one `select_action` call for one env under `torch.inference_mode()`, with
-the buffer already holding the given number of attempts (the call adds one more outcome and adapts over all
-of them). The meta-training step is forward + backward + AdamW on a batch drawn from the synthetic task.
+Latency is the median wall time of one `select_action` call for one env under `torch.inference_mode()` that
+adapts over the given number of attempts: the buffer holds one fewer (the first frame of an episode has no
+outcome), and the timed call records the last outcome, then adapts over all of them. The meta-training
+step is forward + backward + AdamW on a batch drawn from the synthetic task.
 """
 
 from __future__ import annotations

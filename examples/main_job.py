@@ -1,58 +1,68 @@
-"""The main job: generate a dataset, meta-train SCOUT with `lerobot-train`, evaluate with `lerobot-eval`.
+"""The main job: generate a dataset, meta-train SCOUT with `lerobot-train`, evaluate it with exact attempt counting.
 
-    python examples/main_job.py                  # the embedded default (Pick Bar, about 20 minutes on 2 cores)
+    python examples/main_job.py                  # the embedded default (Pick Bar, about 15 minutes on 2 cores)
     python examples/main_job.py --help
 
-Stages, each a stock CLI in a subprocess: `scout-generate` writes a LeRobotDataset of Pick Bar episodes that
-mix informative random failures with expert attempts; `lerobot-train --policy.type=scout` meta-trains the CPU
-preset; `lerobot-eval` evaluates the checkpoint twice on the same seeds, with adaptation and with
-`--policy.adapt_belief=false` (q kept at q0). The envs reward 0 for a successful attempt and -1 for a failed
-one, so `sum_reward` in `eval_info.json` gives the attempts to success; an episode that fails all 20 attempts
-counts as 20 (censored at the limit). The table shows mean +- standard error and a two-sided Mann-Whitney U test.
+Stages: `scout-generate` writes a LeRobotDataset of Pick Bar episodes that mix informative random failures with
+expert attempts; stock `lerobot-train --policy.type=scout` meta-trains the CPU preset, with a live progress bar
+(step, elapsed, ETA) read from its log, and with wandb in offline mode so that the adaptation diagnostics it logs
+(adapted vs q0 NLL, inner loss before and after) land on disk: they are written to `training_diagnostics.csv`
+and `training_diagnostics.png` in the job folder, no wandb account needed (`wandb sync WORKDIR/train/wandb/...`
+uploads them later). The checkpoint is then evaluated twice on the same held-out seeds (disjoint from the
+training seeds), with adaptation and with `adapt_belief=false` (q kept at q0), through the benchmark harness's
+evaluation loop: LeRobot's `make_env` vector env, the checkpoint's processors and `select_action`, with attempts
+to success counted from each attempt's `info["is_success"]` (`lerobot_scout.benchmark.counting`), not from
+`lerobot-eval`'s `sum_reward`, which adds one attempt to most episodes in LeRobot 0.4.4. An episode that fails
+all 20 attempts counts as 20 (censored at the limit). The table shows mean +- standard error, success within 20
+and a two-sided Mann-Whitney U test with P_sup.
 """
 
 from __future__ import annotations
 
 import argparse
-import json
 import os
-import subprocess
 import sys
 import time
 from datetime import datetime
 from pathlib import Path
 
-import numpy as np
-from scipy.stats import mannwhitneyu
+from tqdm.auto import tqdm
 
+from lerobot_scout.benchmark import training_log
+from lerobot_scout.benchmark.harness import (BenchmarkError, CellFailed, Sizes, canonical_task, cli_path, evaluate,
+                                             evaluation_seeds, parse_train_step, run_logged)
+from lerobot_scout.benchmark.statistics import compare, mean_and_standard_error
 from lerobot_scout.envs import MAX_ATTEMPTS, TASKS
+from lerobot_scout.headless import prepare_headless_run
 
 
-def run(stage: str, command: list[str], log: Path, timings: dict[str, float]) -> None:
+def run(stage: str, command: list[str], log: Path, timings: dict[str, float], total_steps: int | None = None,
+        extra_env: dict[str, str] | None = None) -> None:
+    """One stage in a subprocess with its output in `log`; with `total_steps`, a live bar of the training step."""
     print(f"\n== {stage}: {' '.join(command)}\n   (log: {log})", flush=True)
     start = time.perf_counter()
-    with log.open("w") as handle:
-        result = subprocess.run(command, stdout=handle, stderr=subprocess.STDOUT,
-                                env={**os.environ, "HF_HUB_OFFLINE": "1", "MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl"),
-                                     "WANDB_MODE": "disabled"})
+    bar = tqdm(total=total_steps, desc=f"   {stage}", unit="step", dynamic_ncols=True) if total_steps else None
+
+    def on_line(line: str) -> None:
+        step = parse_train_step(line)
+        if bar is not None and step is not None:
+            bar.update(max(0, step - bar.n))
+
+    try:
+        run_logged(command, log, what=stage, on_line=on_line, extra_env=extra_env)
+    except CellFailed as error:
+        sys.exit(str(error))
+    finally:
+        if bar is not None:
+            bar.close()
     timings[stage] = time.perf_counter() - start
-    if result.returncode != 0:
-        tail = "\n".join(log.read_text().splitlines()[-40:])
-        sys.exit(f"{stage} failed (exit {result.returncode}); last lines of {log}:\n{tail}")
     print(f"   done in {timings[stage]:.0f} s", flush=True)
-
-
-def attempts_to_success(eval_dir: Path) -> tuple[np.ndarray, np.ndarray]:
-    info = json.loads((eval_dir / "eval_info.json").read_text())
-    metrics = info["per_task"][0]["metrics"]
-    successes = np.array(metrics["successes"], dtype=bool)
-    attempts = np.where(successes, 1 - np.array(metrics["sum_rewards"]), MAX_ATTEMPTS)
-    return attempts.astype(float), successes
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--task", default="PickBar-v0", choices=sorted(TASKS))
+    parser.add_argument("--task", default="PickBar",
+                        help=f"a task of {', '.join(TASKS)} (the version suffix may be left out)")
     parser.add_argument("--workdir", type=Path, default=None, help="new folder (default outputs/main_job/<time>)")
     parser.add_argument("--episodes", type=int, default=600, help="training episodes to generate")
     parser.add_argument("--attempts", type=int, default=10, help="attempts (frames) per training episode")
@@ -61,11 +71,17 @@ def main() -> None:
     parser.add_argument("--history-length", type=int, default=4, help="attempts of history per training sample")
     parser.add_argument("--steps", type=int, default=1000, help="meta-training steps")
     parser.add_argument("--batch-size", type=int, default=16)
+    parser.add_argument("--log-freq", type=int, default=50, help="training steps between two diagnostics rows")
     parser.add_argument("--eval-episodes", type=int, default=200)
     parser.add_argument("--eval-batch-size", type=int, default=50)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--workers", type=int, default=os.cpu_count() or 1)
     args = parser.parse_args()
+    prepare_headless_run()  # one clear line if MuJoCo cannot render; the venv's CLIs on PATH
+    try:
+        args.task = canonical_task(args.task)
+    except BenchmarkError as error:
+        parser.error(str(error))
 
     workdir = args.workdir or Path("outputs/main_job") / datetime.now().strftime("%Y%m%d-%H%M%S")
     workdir.mkdir(parents=True, exist_ok=False)
@@ -76,35 +92,56 @@ def main() -> None:
     print(f"main job in {workdir}: {args.task}, {args.episodes} episodes x {args.attempts} attempts, "
           f"{args.steps} meta-training steps, {args.eval_episodes} eval episodes per variant")
 
-    run("generate", ["scout-generate", "--task", args.task, "--root", str(dataset), "--episodes", str(args.episodes),
-                     "--attempts", str(args.attempts), "--expert-fraction", str(args.expert_fraction),
-                     "--seed", str(args.seed), "--num-points", str(args.num_points), "--workers", str(args.workers)],
+    run("generate", [cli_path("scout-generate"), "--task", args.task, "--root", str(dataset),
+                     "--episodes", str(args.episodes), "--attempts", str(args.attempts),
+                     "--expert-fraction", str(args.expert_fraction), "--seed", str(args.seed),
+                     "--num-points", str(args.num_points), "--workers", str(args.workers)],
         workdir / "generate.log", timings)
-    run("train", ["lerobot-train", "--policy.type=scout", "--policy.preset=cpu", f"--policy.num_points={args.num_points}",
-                  f"--policy.history_length={args.history_length}", "--policy.device=cpu", "--policy.push_to_hub=false", f"--dataset.repo_id=local/{env_type}",
-                  f"--dataset.root={dataset}", f"--steps={args.steps}", f"--save_freq={args.steps}", "--log_freq=100",
-                  f"--batch_size={args.batch_size}", f"--num_workers={args.workers}", f"--seed={args.seed}",
-                  f"--output_dir={train_dir}"],
-        workdir / "train.log", timings)
-    checkpoint = train_dir / "checkpoints" / "last" / "pretrained_model"
-    results = {}
-    for name, overrides in (("SCOUT (adapted q)", []), ("same checkpoint, q = q0", ["--policy.adapt_belief=false"])):
-        out = workdir / ("eval_adapted" if not overrides else "eval_q0")
-        run(f"eval {name}", ["lerobot-eval", f"--policy.path={checkpoint}", f"--env.type={env_type}",
-                             f"--env.num_points={args.num_points}", f"--eval.n_episodes={args.eval_episodes}",
-                             f"--eval.batch_size={args.eval_batch_size}", "--policy.device=cpu",
-                             f"--seed={args.seed + 1000}", f"--output_dir={out}", *overrides],
-            out.with_suffix(".log"), timings)
-        results[name] = attempts_to_success(out)
+    run("train", [cli_path("lerobot-train"), "--policy.type=scout", "--policy.preset=cpu",
+                  f"--policy.num_points={args.num_points}", f"--policy.history_length={args.history_length}",
+                  "--policy.device=cpu", "--policy.push_to_hub=false", f"--dataset.repo_id=local/{env_type}",
+                  f"--dataset.root={dataset}", f"--steps={args.steps}", f"--save_freq={args.steps}",
+                  f"--log_freq={args.log_freq}", f"--batch_size={args.batch_size}", f"--num_workers={args.workers}",
+                  f"--seed={args.seed}", f"--output_dir={train_dir}",
+                  "--wandb.enable=true", "--wandb.mode=offline", "--wandb.project=lerobot_scout_main_job",
+                  "--wandb.disable_artifact=true"],
+        workdir / "train.log", timings, total_steps=args.steps,
+        extra_env={"WANDB_MODE": "offline", "WANDB_SILENT": "true"})
 
-    print(f"\nAttempts to success on {args.task} ({args.eval_episodes} episodes each, failures counted as {MAX_ATTEMPTS}):")
-    print(f"{'policy':<26} {'mean attempts':>14} {'std err':>8} {'success %':>10}")
-    for name, (attempts, successes) in results.items():
-        stderr = attempts.std(ddof=1) / np.sqrt(len(attempts))
-        print(f"{name:<26} {attempts.mean():>14.2f} {stderr:>8.2f} {100 * successes.mean():>10.1f}")
-    (adapted, _), (frozen, _) = results.values()
-    test = mannwhitneyu(adapted, frozen, alternative="two-sided")
-    print(f"Mann-Whitney U (two-sided): U = {test.statistic:.0f}, p = {test.pvalue:.3g}")
+    run_files = training_log.offline_run_files(train_dir)
+    if run_files:
+        rows = training_log.wait_for_history(run_files[-1], expected_rows=args.steps // args.log_freq)
+        training_log.write_csv(rows, workdir / "training_diagnostics.csv")
+        training_log.plot_diagnostics(rows, workdir / "training_diagnostics.png")
+        last = rows[-1] if rows else {}
+        print(f"   diagnostics: {workdir / 'training_diagnostics.csv'} and .png ({len(rows)} rows; last: "
+              + ", ".join(f"{k} {last[k]:.3f}" for k in (*training_log.NLL_KEYS, *training_log.INNER_KEYS)
+                          if k in last) + ")")
+    else:
+        print(f"   no offline wandb run under {train_dir}: no diagnostics", file=sys.stderr)
+
+    checkpoint = train_dir / "checkpoints" / "last" / "pretrained_model"
+    sizes = Sizes(num_points=args.num_points, dataset_episodes=args.episodes, eval_episodes=args.eval_episodes,
+                  eval_batch_size=args.eval_batch_size, seed=args.seed)
+    seeds = evaluation_seeds(sizes)  # held out: none of them is a training episode's env seed
+    results = {}
+    for name, overrides in (("SCOUT (adapted q)", None), ("same checkpoint, q = q0", {"adapt_belief": False})):
+        start = time.perf_counter()
+        print(f"\n== eval {name}: {len(seeds)} episodes, exact counting", flush=True)
+        results[name] = evaluate(args.task, "scout", sizes, seeds, checkpoint, overrides, progress=True)
+        timings[f"eval {name}"] = time.perf_counter() - start
+        print(f"   done in {timings[f'eval {name}']:.0f} s", flush=True)
+
+    print(f"\nAttempts to success on {args.task} ({len(seeds)} episodes each, failures counted as {MAX_ATTEMPTS}):")
+    print(f"{'policy':<26} {'mean attempts':>14} {'std err':>8} {'success within 20 (%)':>22}")
+    for name, result in results.items():
+        mean, error = mean_and_standard_error(result["attempts"])
+        success_pct = 100 * sum(result["successes"]) / len(result["successes"])
+        print(f"{name:<26} {mean:>14.2f} {error:>8.2f} {success_pct:>22.1f}")
+    adapted, frozen = (result["attempts"] for result in results.values())
+    test = compare(args.task, "q0", adapted, frozen)
+    print(f"Mann-Whitney U (two-sided, asymptotic, tie and continuity corrected): U = {test.u_statistic:.0f}, "
+          f"p = {test.p_value:.3g}, P_sup = {test.p_superiority:.2f}")
     print("\nStage timings: " + ", ".join(f"{k} {v:.0f} s" for k, v in timings.items())
           + f"; total {sum(timings.values()) / 60:.1f} min")
 

@@ -31,7 +31,11 @@ except ImportError:  # envs-only use: nothing to register with LeRobot
     pass
 else:
     # Registration is a side effect of importing each configuration module (LeRobot's choice registry).
+    from lerobot_scout.policies.history_gmm import configuration_history_gmm  # noqa: F401
+    from lerobot_scout.policies.pearl import configuration_pearl  # noqa: F401
+    from lerobot_scout.policies.raw_gmm import configuration_raw_gmm  # noqa: F401
     from lerobot_scout.policies.scout import configuration_scout  # noqa: F401
+    from lerobot_scout.robots.scout_franka import config_scout_franka, env_scout_franka  # noqa: F401
 
 
 def __getattr__(name: str) -> Any:

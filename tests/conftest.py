@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import os
+import sys
+from pathlib import Path
 
 os.environ.setdefault("HF_HUB_OFFLINE", "1")
 os.environ.setdefault("MUJOCO_GL", "egl")
@@ -15,6 +17,16 @@ from lerobot_scout.policies.scout.configuration_scout import ScoutConfig  # noqa
 from lerobot_scout.synthetic import generate_episodes  # noqa: E402
 
 SMALL_POINTS = 96
+
+
+def cli_path(name: str) -> str:
+    """A console script of this environment (`lerobot-train`, `scout-generate`, ...), found next to the running
+    interpreter, so the tests need no activated venv and never pick up another install's script on PATH."""
+    path = Path(sys.executable).parent / name
+    if not path.is_file():
+        raise FileNotFoundError(f"console script {name!r} not found next to {sys.executable}; "
+                                "install the package in this interpreter (pip install -e '.[test]')")
+    return str(path)
 
 
 def contract_features(num_points: int, action_dim: int = 3) -> dict:
@@ -42,6 +54,18 @@ def synthetic_batch(num_episodes: int, history_length: int, num_points: int = SM
         "observation.state": torch.stack([torch.from_numpy(e.state) for e in episodes]),
         "action": torch.stack([torch.from_numpy(e.action[-1]) for e in episodes]),
     }
+
+
+def episode_frames(seed: int, attempts: int = 5, num_envs: int = 1) -> list[dict]:
+    """The frames of `num_envs` synthetic episodes as `select_action` batches, (num_envs, ...) per frame."""
+    episodes = generate_episodes(num_envs, seed, SMALL_POINTS, attempts)
+    return [
+        {
+            "observation.environment_state": torch.stack([torch.from_numpy(e.environment_state[t]) for e in episodes]),
+            "observation.state": torch.stack([torch.from_numpy(e.state[t]) for e in episodes]),
+        }
+        for t in range(attempts)
+    ]
 
 
 @pytest.fixture

@@ -9,7 +9,7 @@ import torch
 from torch import nn
 
 from lerobot_scout.core import AttemptHistory, GaussianMixture, ScoutModel
-from lerobot_scout.core.layers import double_backward_attention
+from lerobot_scout.core.layers import TransformerBlock, double_backward_attention
 
 from conftest import SMALL_POINTS, small_config
 
@@ -136,9 +136,12 @@ def meta_gradients(model: ScoutModel, first_order: bool) -> dict[str, torch.Tens
     return {n: p.grad for n, p in model.named_parameters()}
 
 
-@pytest.mark.parametrize("outcome_type,action_dim", [("cloud", 3), ("flow", 6)])
-def test_second_order_gradients_reach_q0_and_every_weight(outcome_type: str, action_dim: int) -> None:
-    model = make_model(outcome_type=outcome_type, action_dim=action_dim, reconstruction_weight=0.0)
+@pytest.mark.parametrize("outcome_type,action_dim,dynamics_layers", [("cloud", 3, 1), ("flow", 6, 1), ("cloud", 3, 2)])
+def test_second_order_gradients_reach_q0_and_every_weight(outcome_type: str, action_dim: int,
+                                                          dynamics_layers: int) -> None:
+    """With 2 dynamics blocks the meta-gradient also passes attention whose inputs depend on q."""
+    model = make_model(outcome_type=outcome_type, action_dim=action_dim, reconstruction_weight=0.0,
+                       dynamics_layers=dynamics_layers)
     randomise_zero_init(model)
     grads = meta_gradients(model, first_order=False)
     missing = [n for n, g in grads.items() if g is None or torch.count_nonzero(g) == 0]
@@ -155,14 +158,27 @@ def test_first_order_drops_the_encoder_and_dynamics_gradients() -> None:
             assert grad is None or torch.count_nonzero(grad) == 0, name
 
 
-def test_flash_attention_has_no_double_backward_but_the_meta_path_does() -> None:
-    """Documents why meta_loss routes attention through the math kernel."""
-    model = make_model()
-    randomise_zero_init(model)
-    history = random_history(model)
-    belief = model.initial_beliefs(3)
+def second_derivative_through_attention(blocks: nn.ModuleList, tokens: torch.Tensor, belief: torch.Tensor) -> None:
+    """d/dq of a loss, then backward of that gradient: what meta-training does to the inner loop."""
+    x = tokens
+    for block in blocks:
+        x = block(x, belief)
+    (grad,) = torch.autograd.grad(x.square().mean(), belief, create_graph=True)
+    grad.square().sum().backward()
+
+
+def test_double_backward_attention_gives_fused_attention_a_second_derivative() -> None:
+    """Why meta_loss runs inside `double_backward_attention()`: on (B, heads, G, d) float32 CPU inputs torch
+    picks the fused flash kernel, which has no double backward. Two FiLM blocks, so the second block's attention
+    sees q (today's dynamics inputs are (B, T, G, d), which torch routes to the math kernel anyway)."""
+    torch.manual_seed(0)
+    blocks = nn.ModuleList(TransformerBlock(32, 2, cond_dim=8) for _ in range(2))
+    tokens = torch.randn(3, 12, 32)
+    belief = torch.randn(3, 8, requires_grad=True)
+    with pytest.raises(RuntimeError, match="flash_attention.*not implemented"):
+        second_derivative_through_attention(blocks, tokens, belief)
+    blocks.zero_grad()
     with double_backward_attention():
-        loss = model.inner_loss(belief, history).sum()
-        (grad,) = torch.autograd.grad(loss, belief, create_graph=True)
-        grad.square().sum().backward()
-    assert torch.count_nonzero(model.initial_belief.grad) > 0
+        second_derivative_through_attention(blocks, tokens, belief)
+    missing = [n for n, p in blocks.named_parameters() if p.grad is None or torch.count_nonzero(p.grad) == 0]
+    assert not missing, missing

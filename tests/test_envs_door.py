@@ -1,5 +1,6 @@
-"""Ambiguous Door: the expert opens every door, random actions rarely do, the mode shows only in the flow, and the
-flow is the door's real rigid motion (see lerobot_scout/envs/ambiguous_door.py)."""
+"""Ambiguous Door: the expert opens every door in several attempts, random actions never do, the suction breaks away
+and the frame stops the door, the mode shows only in the flow, and the flow is the door's real rigid motion (see
+lerobot_scout/envs/ambiguous_door.py; the calibration figures come from benchmarks/door_calibration.py)."""
 
 import os
 
@@ -10,14 +11,16 @@ import numpy as np  # noqa: E402
 import pytest  # noqa: E402
 
 import lerobot_scout.envs  # noqa: E402, F401  (registers the gym ids)
+import lerobot_scout.envs.ambiguous_door as door_module  # noqa: E402
 from lerobot_scout.envs.ambiguous_door import (  # noqa: E402
     DEFAULT_DIRECTION,
     MODES,
     SUCCESS_OPEN_FRACTION,
+    SUCTION_BREAKAWAY_N,
     AmbiguousDoorEnv,
 )
 
-GYM_ID = "lerobot_scout/AmbiguousDoor-v0"
+GYM_ID = "lerobot_scout/AmbiguousDoor-v1"
 PULL_LEFT, PULL_RIGHT, PUSH_LEFT, PUSH_RIGHT = (MODES.index(name) for name in MODES)
 FAR_FROM_DOOR = np.array([0.7, 0.7, 1.3, 0.0, 0.0, 1.0], dtype=np.float32)  # touches nothing
 
@@ -52,42 +55,119 @@ def distance_to_door_surface_m(door: AmbiguousDoorEnv, points: np.ndarray) -> np
     return nearest
 
 
-def test_expert_opens_98_of_100_doors_within_20_attempts_each_making_progress(env):
+# Measured by `python benchmarks/door_calibration.py` (seeds 500000-500099; see the lead's note for the figures).
+EXPERT_DOORS = 16
+
+
+def test_expert_opens_every_door_in_several_attempts_each_making_progress(env):
+    """The full 98-of-100 check is the calibration benchmark's; here 16 doors, every one opened within the limit,
+    every attempt opening it further, and several attempts needed on average (HAVE-like, not 2)."""
     door = env.unwrapped
-    successes, modes, attempts_of_successes = 0, set(), []
-    for seed in range(100):
-        _, info = env.reset(seed=seed)
-        modes.add(int(info["hidden_param"]))
+    modes, attempts_of_successes = set(), []
+    for seed in range(EXPERT_DOORS):
+        env.reset(seed=seed)
+        modes.add(door.door.mode)
         for attempt in range(1, 21):
             before = door.open_fraction
             _, reward, terminated, truncated, info = env.step(door.expert_action())
             assert not info["physics_unstable"] and not info["action_clipped"]
-            # every expert attempt opens the door further (by >= 5 % of the range; typically 15-27 %)
-            assert door.open_fraction >= min(before + 0.05, SUCCESS_OPEN_FRACTION), (seed, attempt)
+            # every expert attempt opens the door further (by >= 3 % of the range; typically 6-17 %)
+            assert door.open_fraction >= min(before + 0.03, SUCCESS_OPEN_FRACTION), (seed, attempt)
             if terminated or truncated:
                 break
-        assert terminated == info["is_success"] == (reward == 0.0)
-        successes += info["is_success"]
-        attempts_of_successes += [attempt] if info["is_success"] else []
+        assert terminated and info["is_success"] and reward == 0.0, seed
+        attempts_of_successes.append(attempt)
     assert modes == set(range(len(MODES)))
-    assert successes >= 98  # measured: 100 / 100, in 4-6 attempts
-    assert max(attempts_of_successes) <= 8
+    assert np.mean(attempts_of_successes) >= 6, attempts_of_successes
+    assert max(attempts_of_successes) <= 20
 
 
-def test_random_actions_rarely_open_the_door(env):
-    # Uniform actions in the action box open the door within 20 attempts in under 1 % of episodes (measured:
-    # 0 / 200 episodes, seeds 1000-1199, this action RNG); the first 20 of those here, at most one may succeed.
+def test_even_a_greedy_mode_aware_controller_needs_several_attempts(env):
+    """Knowing the mode and simulating every candidate before acting does not open a door in a few strokes: the
+    cup, the servo and the damper bound each attempt (measured with the benchmark's larger grid: ~9 attempts)."""
+    door = env.unwrapped
+    attempts = []
+    for seed, mode in ((40, PULL_LEFT), (41, PUSH_RIGHT), (42, PULL_RIGHT)):
+        env.reset(seed=seed, options={"hidden_param": mode})
+        for attempt in range(1, 21):
+            # a coarser grid than the benchmark's, to stay fast
+            action = door.greedy_lookahead_action((0.55, 0.7, 0.85, 0.95), (0.0, 0.15))
+            _, _, terminated, _, _ = env.step(action)
+            if terminated:
+                break
+        assert terminated, (seed, MODES[mode])
+        attempts.append(attempt)
+    assert np.mean(attempts) >= 6, attempts
+
+
+def test_random_actions_never_open_the_door(env):
+    # Uniform actions in the action box opened no door within 20 attempts (measured: 0 / 100 doors, seeds
+    # 500000-500099, benchmarks/door_calibration.py); 8 of the 1000-series doors here, none may open.
     rng = np.random.default_rng(0)
     space = env.action_space
     successes = 0
-    for seed in range(1000, 1020):
+    for seed in range(1000, 1008):
         env.reset(seed=seed)
         for _ in range(20):
             _, _, terminated, truncated, info = env.step(rng.uniform(space.low, space.high).astype(np.float32))
             if terminated or truncated:
                 break
         successes += info["is_success"]
-    assert successes <= 1
+    assert successes == 0
+
+
+def test_suction_breaks_away_when_the_pull_exceeds_its_hold(env, monkeypatch):
+    door = env.unwrapped
+    env.reset(seed=50, options={"hidden_param": PULL_LEFT, "has_handle": False})
+    near_hinge_pull = door.arc_action(0.2, 0.5, 0.0)  # the damper needs far more force this close to the hinge
+    env.step(near_hinge_pull)
+    record = door.last_attempt
+    assert record.engaged and record.detached_by_force
+    assert record.peak_suction_force_n > SUCTION_BREAKAWAY_N
+    assert door.open_fraction < 0.005  # the cup let go at once (measured: 0.0001)
+    env.reset(seed=50, options={"hidden_param": PULL_LEFT, "has_handle": False})
+    env.step(door.expert_action())  # farther from the hinge the same damper needs less than the cup holds
+    assert door.last_attempt.engaged and not door.last_attempt.detached_by_force
+    assert door.open_fraction > 0.04
+    # and it is the cup that let go near the hinge: one that never breaks drags the door there (measured: 0.036)
+    env.reset(seed=50, options={"hidden_param": PULL_LEFT, "has_handle": False})
+    monkeypatch.setattr(door_module, "SUCTION_BREAKAWAY_N", 1.0e6)
+    assert door.open_fraction_after(near_hinge_pull) > 0.02
+
+
+def test_suction_breaks_when_the_motion_fights_the_mechanism(env):
+    door = env.unwrapped
+    # wrong mode: pulling a push door out of its frame pulls against the door stop
+    env.reset(seed=51, options={"hidden_param": PULL_LEFT, "has_handle": False})
+    pull_action = door.expert_action()
+    env.reset(seed=51, options={"hidden_param": PUSH_LEFT, "has_handle": False})
+    env.step(pull_action)
+    assert door.last_attempt.engaged and door.last_attempt.detached_by_force
+    assert abs(door.open_fraction) < 0.01
+    # right mode, wrong direction: pulling a pull door along its face, away from the hinge
+    env.reset(seed=51, options={"hidden_param": PULL_LEFT, "has_handle": False})
+    along_face = door.expert_action()
+    along_face[3:] = (0.0, 1.0, 0.0)  # hinge left: the latch edge is at +y
+    env.step(along_face)
+    assert door.last_attempt.engaged and door.last_attempt.detached_by_force
+    assert door.open_fraction < 0.02
+
+
+def test_the_frame_stops_the_door_and_the_gripper(env):
+    door = env.unwrapped
+    # pushing a pull door inwards: the joint would let it swing past closed, the door stop (frame) holds it
+    env.reset(seed=52, options={"hidden_param": PULL_RIGHT, "has_handle": False})
+    inward_push = door.arc_action(0.9, 0.5, 0.0)
+    inward_push[3:] *= -1.0
+    env.step(inward_push)
+    assert door.last_attempt.touched == "door"
+    assert door.open_fraction > -0.01
+    # a tip aimed at the jamb lands on it: nothing is attached and the door does not move
+    env.reset(seed=52, options={"hidden_param": PULL_RIGHT, "has_handle": False})
+    jamb = door.data.geom("jamb_left").xpos.copy()
+    env.step(np.array([0.1, jamb[1], 0.5, 1.0, 0.0, 0.0], np.float32))
+    assert door.last_attempt.touched == "frame" and not door.last_attempt.engaged
+    assert abs(door.open_fraction) < 1e-3
 
 
 def test_modes_look_identical_but_the_same_action_gives_different_flows(env):
@@ -103,9 +183,9 @@ def test_modes_look_identical_but_the_same_action_gives_different_flows(env):
         for mode in range(1, len(MODES)):
             np.testing.assert_array_equal(observations[mode]["environment_state"], observations[0]["environment_state"])
         mean_flow_m = {mode: np.linalg.norm(flow, axis=1).mean() for mode, flow in flows.items()}
-        assert mean_flow_m[PULL_LEFT] > 0.03  # the right action opens the door
+        assert mean_flow_m[PULL_LEFT] > 0.01  # the right action opens the door (measured: 0.023-0.024 m)
         for mode in (PULL_RIGHT, PUSH_LEFT, PUSH_RIGHT):  # pulling the latch edge of the others: far less motion
-            assert np.linalg.norm(flows[mode] - flows[PULL_LEFT], axis=1).mean() > 0.02, (seed, MODES[mode])
+            assert np.linalg.norm(flows[mode] - flows[PULL_LEFT], axis=1).mean() > 0.01, (seed, MODES[mode])
         # push doors hinged on opposite sides, pushed at the centre: both open, mirror-image flows
         centre_push = np.array([0.0, 0.0, 0.5, -1.0, 0.0, 0.0], dtype=np.float32)
         push_flows = []
@@ -146,7 +226,7 @@ def test_shapes_dtypes_and_info_follow_the_contract():
         assert observation["agent_pos"].shape == (7,) and observation["agent_pos"].dtype == np.float32
         assert not observation["environment_state"][1].any() and not observation["agent_pos"].any()
         assert door.metadata["render_fps"] == 4 and door.metadata["render_modes"] == ["rgb_array"]
-        expected_types = {"is_success": bool, "hidden_param": float, "action_clipped": bool, "physics_unstable": bool}
+        expected_types = {"is_success": bool, "action_clipped": bool, "physics_unstable": bool}
         assert {key: type(info[key]) for key in expected_types} == expected_types
 
         action = door.expert_action()
@@ -155,7 +235,7 @@ def test_shapes_dtypes_and_info_follow_the_contract():
         observation, reward, terminated, truncated, info = environment.step(action)
         assert environment.observation_space.contains(observation)
         assert {key: type(info[key]) for key in expected_types} == expected_types
-        assert info["hidden_param"] == door.door.mode and MODES[door.door.mode]
+        assert info["privileged"]["hidden_param"] == door.door.mode and MODES[door.door.mode]
         np.testing.assert_array_equal(observation["agent_pos"], np.append(action, 1.0).astype(np.float32))
         assert isinstance(reward, float) and reward == float(terminated) - 1.0 and not truncated
 
@@ -196,7 +276,7 @@ def test_door_keeps_its_state_between_attempts(env):
     env.reset(seed=5, options={"hidden_param": PUSH_RIGHT})
     env.step(door.expert_action())
     opened = door.open_fraction
-    assert 0.1 < opened < SUCCESS_OPEN_FRACTION
+    assert 0.03 < opened < SUCCESS_OPEN_FRACTION
     observation, *_ = env.step(FAR_FROM_DOOR)  # an attempt that touches nothing leaves the door where it was
     assert abs(door.open_fraction - opened) < 1e-3
     assert np.abs(observation["environment_state"][1]).max() < 1e-5  # (numerical creep only)
@@ -204,7 +284,7 @@ def test_door_keeps_its_state_between_attempts(env):
     door_points = observation["environment_state"][0][door_point_mask(door)]
     assert distance_to_door_surface_m(door, door_points.astype(np.float64)).max() < 1e-3
     env.step(door.expert_action())  # and the next attempt continues from there
-    assert door.open_fraction > opened + 0.05
+    assert door.open_fraction > opened + 0.03
 
 
 def test_flow_moves_previous_points_onto_the_new_door_surface(env):
@@ -213,7 +293,7 @@ def test_flow_moves_previous_points_onto_the_new_door_surface(env):
     moved_attempts = 0
     for seed, mode in ((20, PULL_LEFT), (21, PULL_RIGHT), (22, PUSH_LEFT), (23, PUSH_RIGHT)):
         observation, _ = env.reset(seed=seed, options={"hidden_param": mode})
-        for attempt in range(6):
+        for attempt in range(4):
             previous_points = observation["environment_state"][0].astype(np.float64)
             on_door = door_point_mask(door)
             before = door.open_fraction
@@ -222,10 +302,10 @@ def test_flow_moves_previous_points_onto_the_new_door_surface(env):
             flow = observation["environment_state"][1].astype(np.float64)
             assert not flow[~on_door].any()  # frame points stay
             assert distance_to_door_surface_m(door, previous_points[on_door] + flow[on_door]).max() < 1e-3
-            if abs(door.open_fraction - before) > 0.05:
+            if abs(door.open_fraction - before) > 0.03:
                 moved_attempts += 1
                 assert np.linalg.norm(flow[on_door], axis=1).max() > 0.02
-    assert moved_attempts >= 8
+    assert moved_attempts >= 6
 
 
 def test_handle_sits_opposite_the_hinge(env):

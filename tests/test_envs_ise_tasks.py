@@ -15,26 +15,29 @@ import gymnasium as gym  # noqa: E402
 import numpy as np  # noqa: E402
 import pytest  # noqa: E402
 
-import lerobot_scout.envs  # noqa: E402,F401  (registers the gym ids)
+import lerobot_scout.envs as scout_envs  # noqa: E402  (registers the gym ids)
 from lerobot_scout.envs.base import attempt_reward  # noqa: E402
+from lerobot_scout.envs.finger_push import blind_search_actions, both_mode_actions  # noqa: E402
 
 GRAVITY_M_S2 = 9.81
-BINARY_TASKS = {"OpenBox-v0": "lid", "TurnFaucet-v0": "handle"}  # task -> the body the hand must move
+# The current gym task of each env type (versions change, env types stay).
+TASK = {env_type: task for task, (_, env_type) in scout_envs.TASKS.items()}
+SLIDE_BRICK, OPEN_BOX, TURN_FAUCET = TASK["scout_slide_brick"], TASK["scout_open_box"], TASK["scout_turn_faucet"]
+BINARY_TASKS = {OPEN_BOX: "lid", TURN_FAUCET: "handle"}  # task -> the body the hand must move
 
 
-def make(task: str) -> gym.Env:
-    return gym.make(f"lerobot_scout/{task}")
+def make(task: str, **kwargs) -> gym.Env:
+    return gym.make(f"lerobot_scout/{task}", **kwargs)
 
 
-@pytest.mark.parametrize("task, hidden_values", [("SlideBrick-v0", (0.2, 0.8)), ("OpenBox-v0", (0, 1)),
-                                                  ("TurnFaucet-v0", (0, 1))])
+@pytest.mark.parametrize("task, hidden_values", [(SLIDE_BRICK, (0.2, 0.8)), (OPEN_BOX, (0, 1)), (TURN_FAUCET, (0, 1))])
 def test_hidden_value_is_invisible(task: str, hidden_values: tuple[float, float]) -> None:
     """The same seed shows the same scene (and picture) whatever the hidden value."""
     env = make(task)
     observations, frames = [], []
     for value in hidden_values:
-        obs, info = env.reset(seed=7, options={"hidden_param": value})
-        assert info["hidden_param"] == pytest.approx(value)
+        obs, _ = env.reset(seed=7, options={"hidden_param": value})
+        assert env.unwrapped.hidden_param == pytest.approx(value)
         observations.append(obs["environment_state"][0])
         frames.append(env.render())
     np.testing.assert_array_equal(observations[0], observations[1])
@@ -50,10 +53,11 @@ def brick_rest_x_m(env: gym.Env, friction: float, action: np.ndarray) -> float:
 
 
 def test_slide_brick_travel_follows_coulomb_friction() -> None:
-    """After release the brick slides v^2 / (2 mu g) (within 10 %): the outcome measures the friction."""
-    env = make("SlideBrick-v0")
+    """After a level release the brick slides v^2 / (2 mu g) (within 10 %): the outcome measures the friction."""
+    env = make(SLIDE_BRICK)
     unwrapped = env.unwrapped
-    release = np.array([0.15, 0.0, 0.02], dtype=np.float32)
+    env.reset(seed=3)
+    release = np.array([0.15, unwrapped._brick_start_m[1], unwrapped.BRICK_HALF_HEIGHT_M], dtype=np.float32)
     rest_x_m = {mu: brick_rest_x_m(env, mu, release) for mu in (0.2, 0.4, 0.6, 0.8)}
     travels = np.array(list(rest_x_m.values())) - release[0]
     assert np.all(np.diff(travels) < -0.01), f"travel must shrink with friction: {rest_x_m}"
@@ -64,22 +68,41 @@ def test_slide_brick_travel_follows_coulomb_friction() -> None:
     env.close()
 
 
-def test_slide_brick_ignores_action_y_and_z() -> None:
-    """Only the release coordinate along the slide matters."""
-    env = make("SlideBrick-v0")
-    a = brick_rest_x_m(env, 0.5, np.array([0.2, -0.1, 0.0], dtype=np.float32))
-    b = brick_rest_x_m(env, 0.5, np.array([0.2, 0.12, 0.09], dtype=np.float32))
-    assert a == b
+def test_slide_brick_every_action_coordinate_matters() -> None:
+    """x (how far), y (the aim) and z (the release height) each move where the brick comes to rest."""
+    env = make(SLIDE_BRICK)
+    base = np.array([0.2, 0.0, 0.025], dtype=np.float32)
+    rest = {}
+    for name, change in (("base", (0, 0, 0)), ("x", (0.03, 0, 0)), ("y", (0, 0.1, 0)), ("z", (0, 0, 0.04))):
+        brick_rest_x_m(env, 0.5, base + np.array(change, dtype=np.float32))
+        rest[name] = env.unwrapped.data.body("brick").xpos[:2].copy()
+    for name in ("x", "y", "z"):
+        assert np.linalg.norm(rest[name] - rest["base"]) > 0.01, (name, rest)
+    # The aim and the height change the reach along the slide too, not only the sideways position.
+    assert abs(rest["y"][0] - rest["base"][0]) > 0.003 and abs(rest["z"][0] - rest["base"][0]) > 0.01, rest
     env.close()
 
 
 @pytest.mark.parametrize("friction", [0.2, 0.8])
-def test_slide_brick_expert_at_the_ends_of_the_friction_range(friction: float) -> None:
-    env = make("SlideBrick-v0")
-    for seed in range(3):
+def test_slide_brick_whole_success_window_inside_the_action_box(friction: float) -> None:
+    """At both ends of the friction prior the level releases that succeed form a window as wide as the target
+    zone, strictly inside the action box, and the expert (never clipped) succeeds."""
+    env = make(SLIDE_BRICK, num_points=64)
+    unwrapped = env.unwrapped
+    low_x, high_x = unwrapped.action_space.low[0], unwrapped.action_space.high[0]
+    for seed in (0, 2):  # brick starts near either end of their range
         env.reset(seed=seed, options={"hidden_param": friction})
-        _, reward, terminated, _, info = env.step(env.unwrapped.expert_action())
-        assert info["is_success"] and terminated and reward == attempt_reward(True)
+        expert = unwrapped.expert_action()
+        # Level releases every 2 mm around the expert's, clipped to the box: the scan must contain the whole
+        # window (a failure at both ends) and no clipped release may succeed.
+        xs = np.arange(expert[0] - 0.04, expert[0] + 0.041, 0.002, dtype=np.float32)
+        ok = np.array([unwrapped.judge_attempt(np.array([x, expert[1], expert[2]], dtype=np.float32)) for x in xs])
+        window = xs[ok]
+        assert len(window) and not ok[0] and not ok[-1], (seed, window)
+        assert window[0] > low_x and window[-1] < high_x, (seed, window)
+        assert window[-1] - window[0] >= 2 * unwrapped.TARGET_HALF_WIDTH_M - 0.006, (seed, window)
+        _, reward, terminated, _, info = env.step(expert)
+        assert info["is_success"] and terminated and reward == attempt_reward(True) and not info["action_clipped"]
     env.close()
 
 
@@ -121,10 +144,69 @@ def test_each_option_opens_only_its_own_mode(task: str, moving_body: str) -> Non
     env.close()
 
 
-@pytest.mark.parametrize("task, bad_value", [("SlideBrick-v0", 0.0), ("OpenBox-v0", 2), ("TurnFaucet-v0", 0.5)])
+@pytest.mark.parametrize("task, bad_value", [(SLIDE_BRICK, 0.0), (SLIDE_BRICK, 50.0), (OPEN_BOX, 2), (TURN_FAUCET, 0.5)])
 def test_invalid_hidden_value_is_refused(task: str, bad_value: float) -> None:
     """A mistyped hidden value must not silently build a different mechanism (e.g. both lid joints unlocked)."""
     env = make(task)
-    with pytest.raises(ValueError, match="hidden_param"):
+    with pytest.raises(ValueError, match='reset option "hidden_param"'):
         env.reset(seed=0, options={"hidden_param": bad_value})
+    env.close()
+
+
+# ---------------------------------------------------------------- no blind solutions (issue 8, point 1)
+
+@pytest.mark.parametrize("task", list(BINARY_TASKS))
+def test_no_single_action_succeeds_in_both_modes(task: str) -> None:
+    """A reduced version of benchmarks/blind_solutions.py (which runs the full 50 instances x 2000 actions):
+    5 instances x (a 4^3 grid + 50 random actions + the audit's blind action) find no both-mode action."""
+    env = make(task, num_points=64)
+    rng = np.random.default_rng(0)
+    for seed in range(5):
+        env.reset(seed=seed)
+        found = both_mode_actions(env.unwrapped, seed, blind_search_actions(env.unwrapped, rng, 4, 50))
+        assert len(found) == 0, (seed, found[:3])
+    env.close()
+
+
+# ---------------------------------------------------------------- success only at rest (issue 8, point 2)
+
+
+def _set_joint(env: gym.Env, joint: str, position: float, velocity: float) -> None:
+    data = env.unwrapped.data
+    data.joint(joint).qpos[0] = position
+    data.joint(joint).qvel[0] = velocity
+
+
+@pytest.mark.parametrize("task, joint, opened", [(OPEN_BOX, "lid_hinge", 0.78), (OPEN_BOX, "lid_slide", 0.16),
+                                                 (TURN_FAUCET, "pivot", 0.8)])
+def test_a_part_moving_past_the_threshold_is_no_success(task: str, joint: str, opened: float) -> None:
+    """The audit's case: a lid at 0.78 rad swinging at +3.95 rad/s was scored a success. Past the threshold but
+    moving is no success; the same pose at rest is."""
+    env = make(task, num_points=64)
+    mode = 1 if joint == "lid_slide" else 0
+    env.reset(seed=0, options={"hidden_param": mode})
+    _set_joint(env, joint, opened, 3.95 if joint != "lid_slide" else 0.5)
+    assert not env.unwrapped._is_success()
+    _set_joint(env, joint, opened, 0.0)
+    assert env.unwrapped._is_success()
+    env.close()
+
+
+@pytest.mark.parametrize("task", list(BINARY_TASKS))
+def test_successes_are_judged_after_settling(task: str) -> None:
+    """Every success among many random attempts is at rest when judged, and stays a success 1 s later with the
+    finger held where it stopped: the outcome is captured after settling."""
+    env = make(task, num_points=64)
+    unwrapped = env.unwrapped
+    env.action_space.seed(0)
+    successes = 0
+    for seed in range(80):
+        env.reset(seed=seed)
+        _, _, _, _, info = env.step(env.action_space.sample() if seed % 4 else unwrapped.expert_action())
+        if info["is_success"]:
+            successes += 1
+            assert unwrapped.part_speed() < 1.0
+            unwrapped.simulate(500)
+            assert unwrapped._is_success(), seed
+    assert successes >= 20, successes
     env.close()

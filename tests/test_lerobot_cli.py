@@ -10,10 +10,13 @@ from pathlib import Path
 import pytest
 import torch
 from lerobot.datasets.lerobot_dataset import LeRobotDataset
+from safetensors.torch import load_file
 
 from lerobot_scout.converters.lerobot_writer import write_dataset
 from lerobot_scout.policies.scout.modeling_scout import ScoutPolicy
 from lerobot_scout.synthetic import generate_episodes
+
+from conftest import cli_path
 
 NUM_POINTS = 96
 HISTORY = 3
@@ -21,8 +24,10 @@ FPS = 4
 
 
 def run_cli(*args: str, cwd: Path) -> subprocess.CompletedProcess:
+    """Run a console script of this interpreter's environment (`args[0]`, e.g. "lerobot-train"); must succeed."""
     env = {**os.environ, "HF_HUB_OFFLINE": "1", "HF_LEROBOT_HOME": str(cwd / "hf_home"), "WANDB_MODE": "disabled"}
-    result = subprocess.run(list(args), cwd=cwd, env=env, capture_output=True, text=True, timeout=600)
+    result = subprocess.run([cli_path(args[0]), *args[1:]], cwd=cwd, env=env, capture_output=True, text=True,
+                            timeout=600)
     assert result.returncode == 0, f"{args[0]} failed:\n{result.stdout[-3000:]}\n{result.stderr[-6000:]}"
     return result
 
@@ -64,25 +69,31 @@ def test_lerobot_train_then_from_pretrained(dataset_root: Path, tmp_path: Path) 
             "policy_postprocessor.json"} <= names
     policy = ScoutPolicy.from_pretrained(checkpoint)
     assert policy.config.history_length == HISTORY and policy.config.num_points == NUM_POINTS
+    # The loaded weights are the trained ones: every tensor lerobot-train saved, and nothing else, is in the model.
+    trained = load_file(checkpoint / "model.safetensors")
+    loaded = policy.state_dict()
+    assert set(loaded) == set(trained)
+    for name, value in trained.items():
+        assert torch.equal(loaded[name], value), name
+    # ... and training changed them: the FiLM projections of the policy head start at exactly zero.
+    fresh = ScoutPolicy(policy.config).state_dict()
+    film = [name for name, value in fresh.items() if ".film." in name and not value.any()]
+    assert film and any(trained[name].any() for name in film), "lerobot-train did not update the saved weights"
     episode = generate_episodes(1, seed=5, num_points=NUM_POINTS, attempts=3)[0]
-    again = ScoutPolicy.from_pretrained(checkpoint)
-    actions = []
-    for p in (policy, again):
-        torch.manual_seed(0)
-        with torch.inference_mode():
-            actions.append(torch.stack([
-                p.select_action({"observation.environment_state": torch.from_numpy(episode.environment_state[t])[None],
-                                 "observation.state": torch.from_numpy(episode.state[t])[None]})
-                for t in range(3)
-            ]))
-    assert torch.equal(actions[0], actions[1])
+    with torch.inference_mode():
+        actions = torch.stack([
+            policy.select_action({"observation.environment_state": torch.from_numpy(episode.environment_state[t])[None],
+                                  "observation.state": torch.from_numpy(episode.state[t])[None]})
+            for t in range(3)
+        ])
+    assert actions.shape == (3, 1, 3) and torch.isfinite(actions).all()
 
 
 def test_lerobot_train_on_a_generated_mujoco_dataset(tmp_path: Path) -> None:
     """End to end on the real task data path: scout-generate's writer -> stock loader -> lerobot-train."""
     from lerobot_scout.converters.generate import generate_dataset
 
-    root = generate_dataset("PickBar-v0", tmp_path / "pick_bar", num_episodes=3, attempts_per_episode=3, seed=0,
+    root = generate_dataset("PickBar-v1", tmp_path / "pick_bar", num_episodes=3, attempts_per_episode=3, seed=0,
                             num_points=64, workers=1, progress=False)
     run_cli(
         "lerobot-train", "--policy.type=scout", "--policy.num_points=64", "--policy.history_length=2",

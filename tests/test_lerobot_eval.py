@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+import gymnasium as gym
 import pytest
 import torch
 from lerobot.policies.factory import make_pre_post_processors
@@ -39,5 +40,16 @@ def test_lerobot_eval_runs_task(env_type: str, tmp_path: Path) -> None:
     info = json.loads((out / "eval_info.json").read_text())
     overall = info["overall"]
     assert overall["n_episodes"] == 2
-    assert 0.0 <= overall["pc_success"] <= 100.0
+    # Reward 0 for the attempt that succeeds, -1 per failed attempt, at most `max_attempts` attempts: so each
+    # episode's success, max reward and return must agree (even with the one-step leak of notes 9.1, which
+    # takes reward and success from the same step).
+    max_attempts = gym.spec(ENV_CONFIGS[env_type]().gym_id).max_episode_steps
+    metrics = info["per_task"][0]["metrics"]
+    for sum_reward, max_reward, success in zip(metrics["sum_rewards"], metrics["max_rewards"], metrics["successes"],
+                                               strict=True):
+        assert max_reward == (0.0 if success else -1.0), (sum_reward, max_reward, success)
+        assert sum_reward == int(sum_reward) and -max_attempts <= sum_reward <= 0, sum_reward
+        if not success:
+            assert sum_reward == -max_attempts  # a failed episode ran out of attempts, all failures
+    assert overall["pc_success"] == 100.0 * sum(metrics["successes"]) / 2
     assert len(list((out / "videos").rglob("*.mp4"))) >= 1

@@ -29,3 +29,14 @@ def test_distribution_name_matches_lerobot_plugin_prefix() -> None:
     """LeRobot 0.4.4 imports distributions whose metadata Name starts with `lerobot_policy_` (underscores)."""
     names = [d.metadata["Name"] for d in importlib.metadata.distributions()]
     assert "lerobot_policy_scout" in names
+
+
+def test_package_exports_load_lazily() -> None:
+    """`import lerobot_scout` registers the types but leaves the model code unloaded until an export is used."""
+    code = ("import sys, lerobot_scout\n"
+            "heavy = 'lerobot_scout.policies.scout.modeling_scout'\n"
+            "assert heavy not in sys.modules, 'modeling imported eagerly'\n"
+            "from lerobot_scout import ScoutPolicy, ScoutConfig, make_scout_pre_post_processors\n"
+            "assert heavy in sys.modules and ScoutPolicy.__name__ == 'ScoutPolicy'\n"
+            "assert callable(make_scout_pre_post_processors) and ScoutConfig().type == 'scout'\n")
+    subprocess.run([sys.executable, "-c", code], check=True, timeout=300)

@@ -13,9 +13,8 @@ from lerobot.policies.factory import get_policy_class, make_pre_post_processors
 
 from lerobot_scout.policies.scout.configuration_scout import ScoutConfig
 from lerobot_scout.policies.scout.modeling_scout import ScoutPolicy
-from lerobot_scout.synthetic import generate_episodes
 
-from conftest import SMALL_POINTS, contract_features, small_config, synthetic_batch
+from conftest import SMALL_POINTS, contract_features, episode_frames, small_config, synthetic_batch
 
 
 def trained_looking_policy(seed: int = 0, **overrides) -> ScoutPolicy:
@@ -28,17 +27,6 @@ def trained_looking_policy(seed: int = 0, **overrides) -> ScoutPolicy:
             if torch.count_nonzero(p) == 0:
                 p.copy_(0.3 * torch.randn(p.shape, generator=g))
     return policy.eval()
-
-
-def episode_frames(seed: int, attempts: int = 5, num_envs: int = 1) -> list[dict]:
-    episodes = generate_episodes(num_envs, seed, SMALL_POINTS, attempts)
-    return [
-        {
-            "observation.environment_state": torch.stack([torch.from_numpy(e.environment_state[t]) for e in episodes]),
-            "observation.state": torch.stack([torch.from_numpy(e.state[t]) for e in episodes]),
-        }
-        for t in range(attempts)
-    ]
 
 
 def run_episode(policy: ScoutPolicy, frames: list[dict]) -> torch.Tensor:
@@ -159,16 +147,20 @@ def test_outcome_flag_zero_restarts_an_env_buffer() -> None:
     """Vector envs auto-reset: a frame without an outcome starts that env's history afresh."""
     policy = trained_looking_policy()
     run_episode(policy, episode_frames(1, attempts=5))
-    assert len(policy._attempts[0]) == 4
-    continued = run_episode(policy, episode_frames(2, attempts=5))
+    continued = run_episode(policy, episode_frames(2, attempts=5))  # no reset(): the flag alone must restart
     fresh = run_episode(trained_looking_policy(), episode_frames(2, attempts=5))
     assert torch.equal(continued, fresh)
 
 
 def test_inference_history_is_bounded() -> None:
-    policy = trained_looking_policy(inference_history_length=3)
-    run_episode(policy, episode_frames(0, attempts=6))
-    assert len(policy._attempts[0]) == 3
+    """With inference_history_length=3, the last frame sees exactly the last 3 attempts, older ones dropped."""
+    frames = episode_frames(0, attempts=6)
+    bounded = run_episode(trained_looking_policy(inference_history_length=3), frames)
+    # A replay of frames 2..5 only (frame 2 has flag 1 but no cached scene): attempts 2->3, 3->4, 4->5.
+    last_three = run_episode(trained_looking_policy(inference_history_length=3), frames[2:])
+    assert torch.equal(bounded[-1], last_three[-1])
+    unbounded = run_episode(trained_looking_policy(inference_history_length=20), frames)
+    assert not torch.allclose(bounded[-1], unbounded[-1], rtol=0, atol=1e-6)  # the dropped attempts mattered
 
 
 @pytest.mark.parametrize(

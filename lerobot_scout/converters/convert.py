@@ -10,23 +10,29 @@ Every file is read and validated before anything is created, so a bad recording 
 the error names the file, the key and the problem. All episodes must agree on N and A.
 
 Usage: scout-convert --input DIR_OF_NPZ --root OUT [--repo-id local/x] [--fps 4]
+
+Errors and interrupts: docs/hardening.md.
 """
 
 from __future__ import annotations
 
-import argparse
 from collections.abc import Iterator
 from pathlib import Path
 
-from lerobot_scout.converters.lerobot_writer import DEFAULT_FPS, write_dataset
-from lerobot_scout.converters.rollout_format import Episode, RolloutFormatError, load_npz
+from lerobot_scout.converters.cli import OneLineArgumentParser, run_cli
+from lerobot_scout.converters.lerobot_writer import DEFAULT_FPS, check_new_root, validate_fps, write_dataset
+from lerobot_scout.converters.rollout_format import Episode, InputError, RolloutFormatError, load_npz
+from lerobot_scout.hub import CheckpointError, check_hub_dataset_id, push_dataset
 
 
 def validate_recordings(input_dir: Path) -> tuple[list[Path], int, int]:
     """Load and validate every `*.npz` in `input_dir` (sorted by name); returns (files, N, A)."""
     input_dir = Path(input_dir)
+    if input_dir.is_file():
+        raise InputError(f"input {input_dir} is a file; --input takes the folder that holds the *.npz episodes "
+                         f"(here perhaps {input_dir.parent})")
     if not input_dir.is_dir():
-        raise FileNotFoundError(f"input folder {input_dir} does not exist")
+        raise InputError(f"input folder {input_dir} does not exist")
     files = sorted(input_dir.glob("*.npz"))
     if not files:
         raise RolloutFormatError(f"{input_dir}: no *.npz episode files")
@@ -47,9 +53,8 @@ def validate_recordings(input_dir: Path) -> tuple[list[Path], int, int]:
 def convert(input_dir: Path, root: Path, repo_id: str | None = None, fps: int = DEFAULT_FPS,
             progress: bool = True) -> Path:
     """Validate every recording in `input_dir`, then write them (in file-name order) as a dataset at `root`."""
-    root = Path(root)
-    if root.exists():
-        raise FileExistsError(f"dataset root {root} already exists; choose a new folder")
+    root = check_new_root(root)  # argument errors first, before reading every recording
+    fps = validate_fps(fps)
     files, num_points, action_dim = validate_recordings(input_dir)
 
     def episodes() -> Iterator[Episode]:  # a second read keeps only one episode in memory at a time
@@ -61,17 +66,26 @@ def convert(input_dir: Path, root: Path, repo_id: str | None = None, fps: int = 
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description="Convert rollout-format .npz episodes to a LeRobotDataset.")
+    parser = OneLineArgumentParser(prog="scout-convert",
+                                   description="Convert rollout-format .npz episodes to a LeRobotDataset.")
     parser.add_argument("--input", required=True, type=Path, help="folder of *.npz episode files")
     parser.add_argument("--root", required=True, type=Path, help="output dataset folder (must not exist)")
     parser.add_argument("--repo-id", default=None, help="dataset repo id (default: local/<root name>)")
     parser.add_argument("--fps", type=int, default=DEFAULT_FPS, help="frames (attempts) per second")
+    parser.add_argument("--push-to-hub", action="store_true",
+                        help="upload the dataset as --repo-id (USER/NAME) with a card that documents the contract")
     args = parser.parse_args()
-    try:
+
+    def body() -> None:
+        if args.push_to_hub:
+            check_hub_dataset_id(args.repo_id)
         root = convert(args.input, args.root, args.repo_id, args.fps)
-    except (RolloutFormatError, FileExistsError, FileNotFoundError) as error:
-        raise SystemExit(f"scout-convert: error: {error}") from None
-    print(f"wrote the episodes of {args.input} to {root}")
+        print(f"wrote the episodes of {args.input} to {root}")
+        if args.push_to_hub:
+            push_dataset(root, args.repo_id)
+            print(f"pushed {root} to https://huggingface.co/datasets/{args.repo_id}")
+
+    run_cli("scout-convert", body, user_errors=(CheckpointError,))
 
 
 if __name__ == "__main__":

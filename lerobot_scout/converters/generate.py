@@ -12,20 +12,24 @@ success, so every episode has the same length.
 Reproducible: episode i draws its env seed and its action choices from `SeedSequence(seed, spawn_key=(i,))`,
 so the dataset is identical for any worker count. Episodes are simulated in worker processes and written in
 episode order through `write_dataset`, which builds the dataset aside and moves it to `root` only once it is
-complete: an error, a Ctrl-C or a dead worker (`BrokenProcessPool`) leaves nothing at `root`.
+complete: an error, a Ctrl-C, a SIGTERM or a dead worker (`BrokenProcessPool`) leaves nothing at `root`; workers
+die with a SIGKILLed parent, whose staging folder the next run to the same root removes (docs/hardening.md).
 
-Usage: scout-generate --task PickBar-v0 --root DIR --episodes 200 --attempts 10 --expert-fraction 0.3 \
+Usage: scout-generate --task PickBar-v1 --root DIR --episodes 200 --attempts 10 --expert-fraction 0.3 \
            --seed 0 --num-points 1200 --workers 2
 """
 
 from __future__ import annotations
 
-import argparse
+import ctypes
 import itertools
 import math
 import multiprocessing
 import os
 import signal
+import sys
+import threading
+import time
 from collections import deque
 from collections.abc import Iterator
 from concurrent.futures import Future, ProcessPoolExecutor
@@ -36,9 +40,11 @@ os.environ.setdefault("MUJOCO_GL", "egl")  # headless rendering, also inherited 
 import gymnasium as gym
 import numpy as np
 
-from lerobot_scout.converters.lerobot_writer import DEFAULT_FPS, write_dataset
-from lerobot_scout.converters.rollout_format import Episode
+from lerobot_scout.converters.cli import OneLineArgumentParser, run_cli
+from lerobot_scout.converters.lerobot_writer import DEFAULT_FPS, check_new_root, write_dataset
+from lerobot_scout.converters.rollout_format import MAX_ATTEMPTS, MAX_POINTS, Episode, InputError
 from lerobot_scout.envs import NAMESPACE, TASKS
+from lerobot_scout.hub import check_hub_dataset_id, push_dataset
 
 # A random attempt whose position is closer than this to the expert's is redrawn: it would often succeed by
 # chance and tell the model little about the hidden value (HAVE avoids +-0.1 of the CoM for the same reason).
@@ -55,11 +61,12 @@ _MAX_CHUNK_EPISODES = 2
 _env_cache: dict[tuple, gym.Env] = {}  # one env per process and configuration, reused across episodes
 
 
-def _get_env(task: str, num_points: int, point_noise_std_m: float) -> gym.Env:
+def _get_env(task: str, num_points: int, point_noise_std_m: float | None) -> gym.Env:
     """The unwrapped env (no TimeLimit: an episode may record more than 20 attempts)."""
     key = (task, num_points, point_noise_std_m)
     if key not in _env_cache:
-        env = gym.make(f"{NAMESPACE}/{task}", num_points=num_points, point_noise_std_m=point_noise_std_m)
+        noise = {} if point_noise_std_m is None else {"point_noise_std_m": point_noise_std_m}  # None: the task's default
+        env = gym.make(f"{NAMESPACE}/{task}", num_points=num_points, **noise)
         _env_cache[key] = env.unwrapped
     return _env_cache[key]
 
@@ -82,7 +89,7 @@ def random_failure_action(rng: np.random.Generator, low: np.ndarray, high: np.nd
 
 
 def generate_episode(index: int, task: str, seed: int, attempts: int, expert_fraction: float, num_points: int,
-                     point_noise_std_m: float) -> Episode:
+                     point_noise_std_m: float | None) -> Episode:
     """Episode `index` of the dataset seeded by `seed` (depends on nothing else, e.g. not on the worker)."""
     env_sequence, action_sequence = np.random.SeedSequence(seed, spawn_key=(index,)).spawn(2)
     rng = np.random.default_rng(action_sequence)
@@ -106,14 +113,40 @@ def generate_episode(index: int, task: str, seed: int, attempts: int, expert_fra
                                              observation["environment_state"][0])
         observation, reward[t], _, _, info = env.step(executed)
         success[t] = info["is_success"]
-        hidden_param[t] = info["hidden_param"]
+        hidden_param[t] = info["privileged"]["hidden_param"]  # this step's episode (no autoreset here)
     return Episode(environment_state=environment_state, state=state, action=action, reward=reward,
                    success=success, hidden_param=hidden_param, task=f"{NAMESPACE}/{task}")
 
 
-def _init_worker() -> None:
-    """Ctrl-C reaches the whole process group; only the parent handles it (cancels and cleans up)."""
+_PR_SET_PDEATHSIG = 1  # linux/prctl.h
+_PARENT_POLL_S = 1.0
+
+
+def _exit_with_parent(parent_pid: int) -> None:
+    """Make this worker die with the parent, even when the parent is SIGKILLed (OOM killer, `kill -9`) and
+    cannot stop it: Linux delivers SIGKILL on the parent's death (prctl PR_SET_PDEATHSIG); elsewhere a daemon
+    thread polls the parent pid. The check after prctl covers a parent that died before it."""
+    if sys.platform.startswith("linux"):
+        libc = ctypes.CDLL(None, use_errno=True)
+        if libc.prctl(_PR_SET_PDEATHSIG, signal.SIGKILL, 0, 0, 0) != 0:
+            raise OSError(ctypes.get_errno(), "prctl(PR_SET_PDEATHSIG) failed")
+    else:
+        def watch() -> None:
+            while os.getppid() == parent_pid:
+                time.sleep(_PARENT_POLL_S)
+            os._exit(1)
+
+        threading.Thread(target=watch, name="exit-with-parent", daemon=True).start()
+    if os.getppid() != parent_pid:
+        os._exit(1)
+
+
+def _init_worker(parent_pid: int) -> None:
+    """Ctrl-C and a SIGTERM to the process group reach the workers too; only the parent handles them (it
+    kills the workers and cleans up), and a worker never outlives its parent."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_IGN)
+    _exit_with_parent(parent_pid)
 
 
 def _generate_chunk(indices: range, args: tuple) -> list[Episode]:
@@ -128,13 +161,14 @@ def _generate_chunk(indices: range, args: tuple) -> list[Episode]:
 
 
 def _terminate_workers(executor: ProcessPoolExecutor) -> None:
-    """Stop the worker processes now (`ProcessPoolExecutor.terminate_workers` exists from Python 3.14 only; this
-    package pins 3.11, whose executor keeps its processes in `_processes`)."""
-    if hasattr(executor, "terminate_workers"):
-        executor.terminate_workers()
+    """Stop the worker processes now, with SIGKILL (they ignore SIGTERM and hold nothing that needs cleaning up;
+    `ProcessPoolExecutor.kill_workers` exists from Python 3.14 only; this package pins 3.11, whose executor
+    keeps its processes in `_processes`)."""
+    if hasattr(executor, "kill_workers"):
+        executor.kill_workers()
         return
     for process in list((executor._processes or {}).values()):
-        process.terminate()
+        process.kill()
 
 
 def _episodes_in_order(executor: ProcessPoolExecutor, chunks: list[range], args: tuple,
@@ -153,33 +187,42 @@ def _episodes_in_order(executor: ProcessPoolExecutor, chunks: list[range], args:
         yield from episodes
 
 
+def _check_int(name: str, value: object, low: int, high: int | None = None, why: str = "") -> None:
+    """`value` must be an int (not a bool) in [low, high]; the error names `name`."""
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < low or (
+            high is not None and value > high):
+        bounds = f"from {low} to {high}" if high is not None else f">= {low}"
+        reason = f" ({why})" if why else ""
+        raise InputError(f"{name} must be an integer {bounds}{reason}, got {value!r}")
+
+
 def generate_dataset(task: str, root: Path, num_episodes: int, attempts_per_episode: int = 10,
                      expert_fraction: float = 0.3, seed: int = 0, num_points: int = 1200, workers: int | None = None,
-                     repo_id: str | None = None, point_noise_std_m: float = 0.0, progress: bool = True) -> Path:
-    """Simulate `num_episodes` episodes of `task` (a `TASKS` key such as "PickBar-v0") and write them as a
+                     repo_id: str | None = None, point_noise_std_m: float | None = None, progress: bool = True) -> Path:
+    """Simulate `num_episodes` episodes of `task` (a `TASKS` key such as "PickBar-v1") and write them as a
     LeRobotDataset at `root` (which must not exist); returns `root`. `workers=1` runs in this process."""
     if task not in TASKS:
-        raise ValueError(f"unknown task {task!r}; choose one of {sorted(TASKS)}")
-    if num_episodes < 1:
-        raise ValueError(f"num_episodes must be >= 1, got {num_episodes}")
-    if attempts_per_episode < 2:
-        raise ValueError(f"attempts_per_episode must be >= 2 (an attempt history needs two frames), "
-                         f"got {attempts_per_episode}")
-    if not 0.0 <= expert_fraction <= 1.0:
-        raise ValueError(f"expert_fraction must be in [0, 1], got {expert_fraction}")
-    root = Path(root)
-    if root.exists():
-        raise FileExistsError(f"dataset root {root} already exists; choose a new folder")
+        raise InputError(f"unknown task {task!r}; choose one of {sorted(TASKS)}")
+    _check_int("num_episodes", num_episodes, 1)
+    _check_int("attempts_per_episode", attempts_per_episode, 2, MAX_ATTEMPTS,
+               "an attempt history needs two frames")
+    _check_int("num_points", num_points, 1, MAX_POINTS)
+    _check_int("seed", seed, 0)
+    if not 0.0 <= expert_fraction <= 1.0:  # also refuses NaN
+        raise InputError(f"expert_fraction must be a probability in [0, 1], got {expert_fraction}")
+    if point_noise_std_m is not None and not 0.0 <= point_noise_std_m < math.inf:
+        raise InputError(f"point_noise_std_m must be a finite standard deviation >= 0 (metres), "
+                         f"got {point_noise_std_m}")
+    root = check_new_root(root)
     workers = (os.cpu_count() or 1) if workers is None else workers
-    if workers < 1:
-        raise ValueError(f"workers must be >= 1, got {workers}")
-    repo_id = repo_id or f"local/scout_{task.split('-')[0].lower()}"
+    _check_int("workers", workers, 1)
+    repo_id = repo_id or f"local/{TASKS[task][1]}"  # the LeRobot env type, as the main job and the benchmark use
     args = (task, seed, attempts_per_episode, expert_fraction, num_points, point_noise_std_m)
 
     def write(episodes: Iterator[Episode]) -> Path:
         first = next(episodes)  # the dataset's features need A, which the first episode tells
         return write_dataset(itertools.chain([first], episodes), root, repo_id, num_points, first.action.shape[1],
-                             fps=DEFAULT_FPS, total=num_episodes, progress=progress)
+                             fps=DEFAULT_FPS, total=num_episodes, progress=progress, env_id=f"{NAMESPACE}/{task}")
 
     if workers == 1:
         return write(generate_episode(index, *args) for index in range(num_episodes))
@@ -187,7 +230,8 @@ def generate_dataset(task: str, root: Path, num_episodes: int, attempts_per_epis
     chunks = [range(start, min(start + chunk_size, num_episodes)) for start in range(0, num_episodes, chunk_size)]
     # spawn: the parent may hold OpenGL contexts and library threads that a forked child must not inherit.
     executor = ProcessPoolExecutor(max_workers=min(workers, len(chunks)),
-                                   mp_context=multiprocessing.get_context("spawn"), initializer=_init_worker)
+                                   mp_context=multiprocessing.get_context("spawn"), initializer=_init_worker,
+                                   initargs=(os.getpid(),))
     episodes = _episodes_in_order(executor, chunks, args, max_in_flight=2 * workers)
     try:
         return write(episodes)
@@ -200,21 +244,38 @@ def generate_dataset(task: str, root: Path, num_episodes: int, attempts_per_epis
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description="Generate a SCOUT meta-training LeRobotDataset from a MuJoCo task.")
-    parser.add_argument("--task", required=True, choices=sorted(TASKS), help="gym id suffix, e.g. PickBar-v0")
+    parser = OneLineArgumentParser(prog="scout-generate",
+                                   description="Generate a SCOUT meta-training LeRobotDataset from a MuJoCo task.")
+    parser.add_argument("--task", required=True, choices=sorted(TASKS), help="gym id suffix, e.g. PickBar-v1")
     parser.add_argument("--root", required=True, type=Path, help="output dataset folder (must not exist)")
     parser.add_argument("--episodes", type=int, default=200)
     parser.add_argument("--attempts", type=int, default=10, help="frames (attempts) per episode")
     parser.add_argument("--expert-fraction", type=float, default=0.3, help="probability an attempt is the expert's")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--num-points", type=int, default=1200)
-    parser.add_argument("--point-noise-std-m", type=float, default=0.0)
+    parser.add_argument("--point-noise-std-m", type=float, default=None,
+                        help="Gaussian noise on the observed points (default: the task's own, 0.002 for Pick Bar, else 0)")
     parser.add_argument("--workers", type=int, default=None, help="worker processes (default: all cores)")
-    parser.add_argument("--repo-id", default=None, help="dataset repo id (default: local/scout_<task>)")
+    parser.add_argument("--repo-id", default=None, help="dataset repo id (default: local/ + the task's LeRobot env type, "
+                        "e.g. local/scout_pick_bar for PickBar-v1)")
+    parser.add_argument("--push-to-hub", action="store_true",
+                        help="upload the dataset as --repo-id (USER/NAME) with a card that documents the contract")
     args = parser.parse_args()
-    root = generate_dataset(args.task, args.root, args.episodes, args.attempts, args.expert_fraction, args.seed,
-                            args.num_points, args.workers, args.repo_id, args.point_noise_std_m)
-    print(f"wrote {args.episodes} episodes x {args.attempts} attempts to {root}")
+    if args.push_to_hub:  # checked before the (long) generation
+        try:
+            check_hub_dataset_id(args.repo_id)
+        except ValueError as error:
+            parser.exit(2, f"scout-generate: error: {error}\n")
+
+    def body() -> None:
+        root = generate_dataset(args.task, args.root, args.episodes, args.attempts, args.expert_fraction,
+                                args.seed, args.num_points, args.workers, args.repo_id, args.point_noise_std_m)
+        print(f"wrote {args.episodes} episodes x {args.attempts} attempts to {root}")
+        if args.push_to_hub:
+            push_dataset(root, args.repo_id)
+            print(f"pushed {root} to https://huggingface.co/datasets/{args.repo_id}")
+
+    run_cli("scout-generate", body)
 
 
 if __name__ == "__main__":

@@ -6,6 +6,7 @@ an interrupted run never leaves a folder at `root` that looks complete.
 
 from __future__ import annotations
 
+import json
 import logging
 import os
 import shutil
@@ -15,11 +16,63 @@ from pathlib import Path
 import numpy as np
 from tqdm import tqdm
 
-from lerobot_scout.converters.rollout_format import Episode, validate_episode
+from lerobot_scout.converters.rollout_format import Episode, InputError, RolloutFormatError, validate_episode
 
 logger = logging.getLogger(__name__)
 
 DEFAULT_FPS = 4  # one frame per attempt; only the spacing of delta_timestamps depends on it
+# LeRobot matches delta timestamps to frames within tolerance_s=1e-4 s, so frames must be well over 2e-4 s apart.
+MAX_FPS = 1000
+_STAGING_MARK = ".partial-"
+
+
+def validate_fps(fps: object) -> int:
+    """`fps` as an int in [1, MAX_FPS]; 0 would divide by zero and a negative rate would make LeRobot's history
+    windows read future frames."""
+    if isinstance(fps, bool) or not isinstance(fps, (int, np.integer)) or not 1 <= fps <= MAX_FPS:
+        raise InputError(f"'fps' must be an integer from 1 to {MAX_FPS} (frames, i.e. attempts, per second), "
+                         f"got {fps!r}")
+    return int(fps)
+
+
+def check_new_root(root: Path) -> Path:
+    """`root` as a Path where a new dataset can be created: nothing there (not even a dangling symlink), and its
+    parent, if it exists, a folder."""
+    root = Path(root)
+    if root.is_symlink() and not root.exists():
+        raise InputError(f"dataset root {root} is a dangling symlink (to {os.readlink(root)}); choose a new folder")
+    if root.exists():
+        raise InputError(f"dataset root {root} already exists; choose a new folder")
+    parent = next((p for p in root.parents if p.exists()), None)
+    if parent is not None and not parent.is_dir():
+        raise InputError(f"dataset root {root}: {parent} is not a folder")
+    return root
+
+
+def _pid_alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:  # another user's process
+        return True
+    return True
+
+
+def remove_stale_staging(root: Path) -> list[Path]:
+    """Delete the staging folders of `root` left by dead processes (SIGKILL, OOM kill, power loss); a live
+    process's staging folder is kept. Returns what was removed."""
+    removed = []
+    if not root.parent.is_dir():
+        return removed
+    prefix = f".{root.name}{_STAGING_MARK}"
+    for path in root.parent.iterdir():
+        pid = path.name[len(prefix):]
+        if path.name.startswith(prefix) and pid.isdigit() and int(pid) != os.getpid() and not _pid_alive(int(pid)):
+            shutil.rmtree(path, ignore_errors=True)
+            removed.append(path)
+            logger.warning("removed %s, the staging folder of a run (pid %s) that did not finish", path, pid)
+    return removed
 
 
 def dataset_features(num_points: int, action_dim: int) -> dict[str, dict]:
@@ -41,7 +94,7 @@ def dataset_features(num_points: int, action_dim: int) -> dict[str, dict]:
 
 def staging_dir(root: Path) -> Path:
     """Where a dataset for `root` is built before it is moved into place."""
-    return root.parent / f".{root.name}.partial-{os.getpid()}"
+    return root.parent / f".{root.name}{_STAGING_MARK}{os.getpid()}"
 
 
 def _close_writers(dataset) -> None:
@@ -55,14 +108,16 @@ def _close_writers(dataset) -> None:
 
 def write_dataset(episodes: Iterable[Episode], root: Path, repo_id: str, num_points: int, action_dim: int,
                   fps: int = DEFAULT_FPS, robot_type: str = "scout_sim", total: int | None = None,
-                  progress: bool = True) -> Path:
-    """Validate and write every episode; returns `root`. Nothing is left at `root` (or aside) on error."""
+                  progress: bool = True, env_id: str | None = None) -> Path:
+    """Validate and write every episode; returns `root`. Nothing is left at `root` (or aside) on error.
+    `env_id` (the gymnasium id the episodes came from, e.g. "lerobot_scout/PickBar-v1") is recorded as
+    `meta/info.json["scout_env_id"]`, so a dataset names the task version it was simulated with."""
     from lerobot.datasets.lerobot_dataset import LeRobotDataset
 
-    root = Path(root)
-    if root.exists():
-        raise FileExistsError(f"dataset root {root} already exists; choose a new folder")
+    root = check_new_root(root)
+    fps = validate_fps(fps)
     root.parent.mkdir(parents=True, exist_ok=True)
+    remove_stale_staging(root)
     staging = staging_dir(root)
     shutil.rmtree(staging, ignore_errors=True)
     dataset = None
@@ -73,8 +128,9 @@ def write_dataset(episodes: Iterable[Episode], root: Path, repo_id: str, num_poi
         for index, episode in enumerate(tqdm(episodes, total=total, desc="episodes", disable=not progress)):
             validate_episode(episode, f"episode {index}")
             if episode.environment_state.shape[2] != num_points or episode.action.shape[1] != action_dim:
-                raise ValueError(f"episode {index}: key 'environment_state'/'action': expected N={num_points}, "
-                                 f"A={action_dim}, got shapes {episode.environment_state.shape}, {episode.action.shape}")
+                raise RolloutFormatError(f"episode {index}: key 'environment_state'/'action': expected "
+                                         f"N={num_points}, A={action_dim}, got shapes "
+                                         f"{episode.environment_state.shape}, {episode.action.shape}")
             for t in range(episode.length):
                 dataset.add_frame({
                     "observation.environment_state": episode.environment_state[t],
@@ -89,8 +145,13 @@ def write_dataset(episodes: Iterable[Episode], root: Path, repo_id: str, num_poi
             dataset.save_episode()
             written += 1
         if written == 0:
-            raise ValueError("no episodes to write")
+            raise InputError("no episodes to write")
         dataset.finalize()
+        if env_id is not None:
+            info_path = staging / "meta" / "info.json"
+            info = json.loads(info_path.read_text())
+            info["scout_env_id"] = env_id
+            info_path.write_text(json.dumps(info, indent=4))
         staging.rename(root)
     except BaseException:
         if dataset is not None:

@@ -136,12 +136,16 @@ class TransformerBlock(nn.Module):
         *lead, tokens, width = x.shape
         return x.reshape(*lead, tokens, self.num_heads, width // self.num_heads).transpose(-2, -3)
 
-    def forward(self, x: Tensor, cond: Tensor | None = None, value_source: Tensor | None = None) -> Tensor:
-        """x (..., T, d); cond (..., cond_dim) broadcast over tokens; value_source replaces x for the values."""
+    def forward(self, x: Tensor, cond: Tensor | None = None, value_source: Tensor | None = None,
+                key_mask: Tensor | None = None) -> Tensor:
+        """x (..., T, d); cond (..., cond_dim) broadcast over tokens; value_source replaces x for the values;
+        key_mask (..., T) bool, True where a token may be attended to (each row needs at least one)."""
         h = self.norm_attn(x)
         query, key = self.qk(h).chunk(2, dim=-1)
         value = self.v(h if value_source is None else self.norm_attn(value_source))
-        attended = F.scaled_dot_product_attention(self._heads(query), self._heads(key), self._heads(value))
+        attn_mask = None if key_mask is None else key_mask[..., None, None, :]
+        attended = F.scaled_dot_product_attention(self._heads(query), self._heads(key), self._heads(value),
+                                                  attn_mask=attn_mask)
         x = x + self.out(attended.transpose(-2, -3).flatten(-2))
         h = self.ff(self.norm_ff(x))
         if self.film is not None:

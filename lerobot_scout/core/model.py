@@ -2,8 +2,10 @@
 
 - `OutcomeEncoder` E: action outcome -> z in R^{d_z}, ending in LayerNorm.
 - `ForwardDynamics` f(q, a_t, o_t) -> predicted z, conditioned on the belief q by FiLM.
-- `GMMPolicyHead`: per-token Gaussian mixture over actions, conditioned on q by FiLM blocks and by
-  zero-initialised residual projections q -> (dw, dmu).
+- `GMMPolicyHead`: per-token Gaussian mixture over actions, conditioned on a context vector (SCOUT's q, the
+  baselines' history context or PEARL latent, or none for the raw GMM) by FiLM blocks and by zero-initialised
+  residual projections context -> (dw, dmu).
+- `PointCloudGMM`: the scene tokeniser and the GMM head, the part that SCOUT and every baseline share.
 - `ScoutModel.adapt`: the inner loop, k steps of q <- q - alpha * grad_q L_inner with every weight frozen.
 - `ScoutModel.meta_loss`: the outer GMM NLL of the expert action at the query, differentiated through the
   inner loop (second order unless `first_order`), plus the optional flow reconstruction loss (door).
@@ -57,7 +59,7 @@ class SceneTokens:
     tokens: Tensor
 
 
-def _blocks(hp: ScoutHyperparams, count: int, cond_dim: int | None = None, film_zero_init: bool = False) -> nn.ModuleList:
+def transformer_stack(hp: ScoutHyperparams, count: int, cond_dim: int | None = None, film_zero_init: bool = False) -> nn.ModuleList:
     return nn.ModuleList(
         TransformerBlock(hp.d_model, hp.num_heads, hp.ff_mult, cond_dim, film_zero_init) for _ in range(count)
     )
@@ -73,7 +75,7 @@ class OutcomeEncoder(nn.Module):
         # Door: flow is embedded apart from the positions; the first block attends with position+flow as
         # queries/keys and flow alone as values (Appendix A.3).
         self.flow_tokenizer = PointTokenizer(hp.d_model, 3, hp.num_groups, hp.group_size, hp.coordinate_scale_per_m) if self.uses_flow else None
-        self.blocks = _blocks(hp, hp.encoder_layers)
+        self.blocks = transformer_stack(hp, hp.encoder_layers)
         self.norm = nn.LayerNorm(hp.d_model)
         self.project = nn.Linear(2 * hp.d_model, hp.outcome_dim)
         self.out_norm = nn.LayerNorm(hp.outcome_dim)
@@ -92,6 +94,17 @@ class OutcomeEncoder(nn.Module):
         return self.out_norm(self.project(torch.cat([x.mean(dim=-2), x.amax(dim=-2)], dim=-1)))
 
 
+def action_conditioned_tokens(scene: SceneTokens, action: Tensor, embed: nn.Module, scale: float) -> Tensor:
+    """Scene tokens (B, G, d) plus an embedding of where the action (B, A) lands relative to each token centre.
+
+    Used by f (SCOUT) and by the baselines' before-branch, so both see an attempt the same way.
+    """
+    scaled = torch.cat([action[:, :POSITION_DIMS] * scale, action[:, POSITION_DIMS:]], dim=-1)
+    offset = (action[:, None, :POSITION_DIMS] - scene.centers) * scale
+    per_token_action = torch.cat([offset, scaled[:, None, :].expand(-1, offset.shape[1], -1)], dim=-1)
+    return scene.tokens + embed(per_token_action)
+
+
 class ForwardDynamics(nn.Module):
     """f(q, a_t, o_t) -> predicted outcome latent. Scene/action work is done once by `prepare`, so each
     inner step only reruns the FiLM blocks."""
@@ -100,16 +113,13 @@ class ForwardDynamics(nn.Module):
         super().__init__()
         self.scale = hp.coordinate_scale_per_m
         self.action_embed = mlp(3 + action_dim, hp.d_model, hp.d_model)
-        self.blocks = _blocks(hp, hp.dynamics_layers, cond_dim=hp.belief_dim)
+        self.blocks = transformer_stack(hp, hp.dynamics_layers, cond_dim=hp.belief_dim)
         self.norm = nn.LayerNorm(hp.d_model)
         self.head = mlp(hp.d_model, hp.d_model, hp.outcome_dim)
 
     def prepare(self, scene: SceneTokens, action: Tensor) -> Tensor:
         """Action-conditioned tokens (B, G, d): each token sees where the action lands relative to it."""
-        scaled = torch.cat([action[:, :POSITION_DIMS] * self.scale, action[:, POSITION_DIMS:]], dim=-1)
-        offset = (action[:, None, :POSITION_DIMS] - scene.centers) * self.scale
-        per_token_action = torch.cat([offset, scaled[:, None, :].expand(-1, offset.shape[1], -1)], dim=-1)
-        return scene.tokens + self.action_embed(per_token_action)
+        return action_conditioned_tokens(scene, action, self.action_embed, self.scale)
 
     def forward(self, belief: Tensor, prepared: Tensor) -> Tensor:
         """belief (B, d_q), prepared (B, T, G, d) -> z_pred (B, T, d_z)."""
@@ -121,44 +131,65 @@ class ForwardDynamics(nn.Module):
 
 
 class GMMPolicyHead(nn.Module):
-    """pi(q, o_query): K components per token; means = token centre + offset (+ unit direction)."""
+    """pi(c, o_query): K components per token; means = token centre + offset (+ unit direction).
 
-    def __init__(self, hp: ScoutHyperparams, action_dim: int):
+    `context_dim` is the size of the conditioning vector c: SCOUT's belief q, a baseline's history context or
+    PEARL latent; 0 gives the unconditioned head of the raw GMM (no FiLM, no context projections), the same
+    network otherwise.
+    """
+
+    def __init__(self, hp: ScoutHyperparams, action_dim: int, context_dim: int):
         super().__init__()
+        if context_dim < 0:
+            raise ValueError(f"context_dim must be >= 0, got {context_dim}")
         self.action_dim = action_dim
+        self.context_dim = context_dim
         self.num_components = hp.num_components
         self.scale = hp.coordinate_scale_per_m
-        self.blocks = _blocks(hp, hp.policy_layers, cond_dim=hp.belief_dim, film_zero_init=True)
+        self.blocks = transformer_stack(hp, hp.policy_layers, cond_dim=context_dim or None, film_zero_init=True)
         self.norm = nn.LayerNorm(hp.d_model)
         k, a = hp.num_components, action_dim
-        # Two MLP heads on [token feature, q]; the q part of their input layer starts at zero.
+        # Two MLP heads on [token feature, c]; the c part of their input layer starts at zero. (Created in this
+        # order so that a seed gives the same initial weights as before the head took an optional context.)
         self.weight_in = nn.Linear(hp.d_model, hp.d_model)
-        self.weight_in_belief = nn.Linear(hp.belief_dim, hp.d_model, bias=False)
+        if context_dim:
+            self.weight_in_belief = nn.Linear(context_dim, hp.d_model, bias=False)
         self.weight_out = nn.Linear(hp.d_model, k)
         self.mean_in = nn.Linear(hp.d_model, hp.d_model)
-        self.mean_in_belief = nn.Linear(hp.belief_dim, hp.d_model, bias=False)
+        if context_dim:
+            self.mean_in_belief = nn.Linear(context_dim, hp.d_model, bias=False)
         self.mean_out = nn.Linear(hp.d_model, k * a)
-        # Zero-initialised residual projections q -> dw, dmu (Appendix A.2).
-        self.delta_weight = nn.Linear(hp.belief_dim, k)
-        self.delta_mean = nn.Linear(hp.belief_dim, k * a)
-        for layer in (self.weight_in_belief, self.mean_in_belief, self.delta_weight, self.delta_mean):
-            nn.init.zeros_(layer.weight)
-            if layer.bias is not None:
-                nn.init.zeros_(layer.bias)
+        if context_dim:
+            # Zero-initialised residual projections c -> dw, dmu (Appendix A.2).
+            self.delta_weight = nn.Linear(context_dim, k)
+            self.delta_mean = nn.Linear(context_dim, k * a)
+            for layer in (self.weight_in_belief, self.mean_in_belief, self.delta_weight, self.delta_mean):
+                nn.init.zeros_(layer.weight)
+                if layer.bias is not None:
+                    nn.init.zeros_(layer.bias)
         std = [hp.gmm_position_std_m] * POSITION_DIMS + [hp.gmm_direction_std] * (action_dim - POSITION_DIMS)
         self.register_buffer("std", torch.tensor(std), persistent=False)
 
-    def forward(self, belief: Tensor, scene: SceneTokens) -> GaussianMixture:
+    def forward(self, context: Tensor | None, scene: SceneTokens) -> GaussianMixture:
+        """context (B, context_dim), or None for a head built with context_dim=0."""
+        if (context is None) != (self.context_dim == 0):
+            got = None if context is None else tuple(context.shape)
+            raise ValueError(f"this GMM head takes a context of size {self.context_dim or None}, got {got}")
         x = scene.tokens
         for block in self.blocks:
-            x = block(x, belief)
+            x = block(x, context)
         h = self.norm(x)
         batch, tokens, _ = h.shape
         k, a = self.num_components, self.action_dim
-        logits = self.weight_out(F.gelu(self.weight_in(h) + self.weight_in_belief(belief)[:, None]))
-        logits = logits + self.delta_weight(belief)[:, None]
-        raw = self.mean_out(F.gelu(self.mean_in(h) + self.mean_in_belief(belief)[:, None])).reshape(batch, tokens, k, a)
-        raw = raw + self.delta_mean(belief).reshape(batch, 1, k, a)
+        weight_hidden, mean_hidden = self.weight_in(h), self.mean_in(h)
+        if context is not None:
+            weight_hidden = weight_hidden + self.weight_in_belief(context)[:, None]
+            mean_hidden = mean_hidden + self.mean_in_belief(context)[:, None]
+        logits = self.weight_out(F.gelu(weight_hidden))
+        raw = self.mean_out(F.gelu(mean_hidden)).reshape(batch, tokens, k, a)
+        if context is not None:
+            logits = logits + self.delta_weight(context)[:, None]
+            raw = raw + self.delta_mean(context).reshape(batch, 1, k, a)
         position = scene.centers[:, :, None] + raw[..., :POSITION_DIMS] / self.scale
         parts = [position]
         if a > POSITION_DIMS:
@@ -194,8 +225,10 @@ class AttemptHistory:
     mask: Tensor
 
 
-class ScoutModel(nn.Module):
-    def __init__(self, hp: ScoutHyperparams, action_dim: int):
+class PointCloudGMM(nn.Module):
+    """The scene tokeniser and the GMM head: what SCOUT and every baseline share (one implementation)."""
+
+    def __init__(self, hp: ScoutHyperparams, action_dim: int, context_dim: int):
         super().__init__()
         if action_dim not in (POSITION_DIMS, 2 * POSITION_DIMS):
             raise ValueError(f"action_dim must be 3 (a point) or 6 (a point and a direction), got {action_dim}")
@@ -204,14 +237,8 @@ class ScoutModel(nn.Module):
         self.hp = hp
         self.action_dim = action_dim
         self.scene_tokenizer = PointTokenizer(hp.d_model, 3, hp.num_groups, hp.group_size, hp.coordinate_scale_per_m)
-        self.policy = GMMPolicyHead(hp, action_dim)
-        self.dynamics = ForwardDynamics(hp, action_dim)
-        self.outcome_encoder = OutcomeEncoder(hp)
-        use_decoder = hp.outcome_type == "flow" and hp.reconstruction_weight > 0
-        self.flow_decoder = FlowDecoder(hp) if use_decoder else None
-        self.initial_belief = nn.Parameter(torch.zeros(hp.belief_dim))  # q0
+        self.policy = GMMPolicyHead(hp, action_dim, context_dim)
 
-    # -- encoders ---------------------------------------------------------------------------------------
     def encode_scene(self, points: Tensor) -> SceneTokens:
         tokens, groups = self.scene_tokenizer(points)
         return SceneTokens(groups.centers, tokens)
@@ -220,6 +247,17 @@ class ScoutModel(nn.Module):
         """The post-action cloud: the outcome itself, or for the door the previous scene moved by its flow."""
         return scene_points + outcome if self.hp.outcome_type == "flow" else outcome
 
+
+class ScoutModel(PointCloudGMM):
+    def __init__(self, hp: ScoutHyperparams, action_dim: int):
+        super().__init__(hp, action_dim, context_dim=hp.belief_dim)
+        self.dynamics = ForwardDynamics(hp, action_dim)
+        self.outcome_encoder = OutcomeEncoder(hp)
+        use_decoder = hp.outcome_type == "flow" and hp.reconstruction_weight > 0
+        self.flow_decoder = FlowDecoder(hp) if use_decoder else None
+        self.initial_belief = nn.Parameter(torch.zeros(hp.belief_dim))  # q0
+
+    # -- encoders ---------------------------------------------------------------------------------------
     def encode_outcome(self, scene_points: Tensor, outcome: Tensor) -> Tensor:
         post = self.post_action_points(scene_points, outcome)
         return self.outcome_encoder(post, outcome if self.hp.outcome_type == "flow" else None)

@@ -1,8 +1,14 @@
 """MuJoCo tasks with hidden dynamics, one attempt per env step (see docs/interaction_contract.md).
 
-Importing this module registers the gymnasium ids `lerobot_scout/<Task>-v0`; it needs no LeRobot. The
-LeRobot `EnvConfig` types (`--env.type=scout_pick_bar`, ...) are registered by `lerobot_config` when LeRobot
-is importable.
+Importing this module registers the gymnasium ids `lerobot_scout/<Task>-v<N>` of `TASKS`; it needs no LeRobot.
+The LeRobot `EnvConfig` types (`--env.type=scout_pick_bar`, ...) are registered by `lerobot_config` when LeRobot
+is importable; a type always makes the current version of its task.
+
+Versions: a task whose dynamics or success rule change gets a new version and the old id is dropped (the old
+physics is gone, so the old id would lie). v1 of the five ISE tasks (issue 8): success judged only with the
+part at rest, hidden value only in `info["privileged"]`; Open Box / Turn Faucet with a force-guarded finger
+(no blind solution); Slide Brick with every action coordinate used and bounds covering every friction; Pick
+Bar with HAVE's 0.4-1.0 m bars, two cameras and 2 mm point noise by default. See docs/tasks.md.
 """
 
 from gymnasium.envs.registration import register, registry
@@ -12,12 +18,12 @@ MAX_ATTEMPTS = 20
 
 # gym id suffix -> (module:class, LeRobot env type)
 TASKS: dict[str, tuple[str, str]] = {
-    "PickBar-v0": ("lerobot_scout.envs.pick_bar:PickBarEnv", "scout_pick_bar"),
-    "PushBar-v0": ("lerobot_scout.envs.push_bar:PushBarEnv", "scout_push_bar"),
-    "SlideBrick-v0": ("lerobot_scout.envs.slide_brick:SlideBrickEnv", "scout_slide_brick"),
-    "OpenBox-v0": ("lerobot_scout.envs.open_box:OpenBoxEnv", "scout_open_box"),
-    "TurnFaucet-v0": ("lerobot_scout.envs.turn_faucet:TurnFaucetEnv", "scout_turn_faucet"),
-    "AmbiguousDoor-v0": ("lerobot_scout.envs.ambiguous_door:AmbiguousDoorEnv", "scout_ambiguous_door"),
+    "PickBar-v1": ("lerobot_scout.envs.pick_bar:PickBarEnv", "scout_pick_bar"),
+    "PushBar-v1": ("lerobot_scout.envs.push_bar:PushBarEnv", "scout_push_bar"),
+    "SlideBrick-v1": ("lerobot_scout.envs.slide_brick:SlideBrickEnv", "scout_slide_brick"),
+    "OpenBox-v1": ("lerobot_scout.envs.open_box:OpenBoxEnv", "scout_open_box"),
+    "TurnFaucet-v1": ("lerobot_scout.envs.turn_faucet:TurnFaucetEnv", "scout_turn_faucet"),
+    "AmbiguousDoor-v1": ("lerobot_scout.envs.ambiguous_door:AmbiguousDoorEnv", "scout_ambiguous_door"),
 }
 
 for _task, (_entry_point, _) in TASKS.items():

@@ -2,8 +2,12 @@
 
 `AttemptEnv` owns everything the six tasks have in common: the observation/action spaces of the contract, the
 attempt buffer (previous executed action, outcome flag, outcome array), action validation, the physics blow-up
-guard, the depth + segmentation point-cloud camera, the RGB viewing camera, seeding and `close()`. A task
-subclass only says what its instance is, how an attempt is executed and what success means (the hooks below).
+guard, the depth + segmentation point-cloud camera, the RGB viewing camera (with the executed action, the
+attempt number and a success tint drawn in), seeding, validation of the constructor arguments and reset
+options, the privileged info (`info["privileged"]["hidden_param"]`, on steps only), a physics-only
+`judge_attempt` for searches, settling (`simulate_until_rest`: success is judged at rest) and `close()`. A
+task subclass only says what its instance is, how an attempt is executed and what success means (the hooks
+below).
 """
 
 from __future__ import annotations
@@ -52,12 +56,52 @@ def attempt_reward(is_success: bool) -> float:
     attempts, so `lerobot-eval`'s `sum_reward` gives the attempts to success (1 - sum_reward)."""
     return 0.0 if is_success else -1.0
 
+def require_count(name: str, value: Any) -> int:
+    """`value` as a positive int; anything else (1.7, True, "3", 0) is refused naming `name`."""
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)) or value < 1:
+        raise ValueError(f"{name} must be a positive integer, got {value!r}")
+    return int(value)
+
+
+def require_finite(name: str, value: Any, minimum: float | None = None, strictly_above: bool = False) -> float:
+    """`value` as a finite float (optionally >= / > `minimum`); NaN, inf, bools and non-numbers are refused."""
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, float, np.integer, np.floating)):
+        raise ValueError(f"{name} must be a finite number, got {value!r}")
+    number = float(value)
+    if not math.isfinite(number):
+        raise ValueError(f"{name} must be a finite number, got {number}")
+    if minimum is not None and (number <= minimum if strictly_above else number < minimum):
+        relation = ">" if strictly_above else ">="
+        raise ValueError(f"{name} must be {relation} {minimum}, got {number}")
+    return number
+
+
+class _ReadOptions(dict):
+    """Reset options that remember which keys the task read, so that a misspelt key can be refused."""
+
+    def __init__(self, options: dict[str, Any]) -> None:
+        super().__init__(options)
+        self.read: set[str] = set()
+
+    def get(self, key: str, default: Any = None) -> Any:
+        self.read.add(key)
+        return super().get(key, default)
+
+    def __getitem__(self, key: str) -> Any:
+        self.read.add(key)
+        return super().__getitem__(key)
+
+    def __contains__(self, key: object) -> bool:
+        self.read.add(key)
+        return super().__contains__(key)
+
+
 class PhysicsUnstable(Exception):
     """Raised by `AttemptEnv.simulate` when the simulation blew up; `step()` turns it into a failed attempt."""
 
 
 def load_asset_model(filename: str) -> mujoco.MjModel:
-    """Compile an MJCF file shipped in `envs/assets/` (so meshes/includes resolve relative to that folder)."""
+    """Compile an MJCF file shipped in `lerobot_scout/envs/assets/` (so meshes/includes resolve relative to that folder)."""
     return mujoco.MjModel.from_xml_path(str(ASSETS_DIR / filename))
 
 
@@ -176,14 +220,10 @@ class AttemptEnv(gym.Env):
         render_mode: str | None = "rgb_array",
     ) -> None:
         if render_mode not in (None, "rgb_array"):
-            raise ValueError(f"render_mode must be 'rgb_array', got {render_mode!r}")
-        if num_points < 1:
-            raise ValueError(f"num_points must be positive, got {num_points}")
-        if point_noise_std_m < 0:
-            raise ValueError(f"point_noise_std_m must be >= 0, got {point_noise_std_m}")
+            raise ValueError(f"render_mode must be 'rgb_array' or None, got {render_mode!r}")
         self.render_mode = "rgb_array"  # the only mode; None is accepted for gym.make compatibility
-        self.num_points = int(num_points)
-        self.point_noise_std_m = float(point_noise_std_m)
+        self.num_points = require_count("num_points", num_points)
+        self.point_noise_std_m = require_finite("point_noise_std_m", point_noise_std_m, minimum=0.0)
         low = np.asarray(action_low, dtype=np.float32)
         high = np.asarray(action_high, dtype=np.float32)
         self.action_dim = low.shape[0]
@@ -214,6 +254,8 @@ class AttemptEnv(gym.Env):
         self._outcome_array = np.zeros((self.num_points, 3), dtype=np.float32)
         self._last_action = np.zeros(self.action_dim, dtype=np.float32)
         self._has_outcome = False
+        self._attempts_made = 0  # in this episode (drawn by render())
+        self._last_success = False
 
     # ------------------------------------------------------------------ hooks
 
@@ -253,7 +295,14 @@ class AttemptEnv(gym.Env):
     ) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
         """Draw a new instance (seeded), build its scene and observe it; no attempt has been made yet."""
         super().reset(seed=seed)
-        self.hidden_param = float(self._sample_instance(dict(options or {})))
+        read_options = _ReadOptions(dict(options or {}))
+        self.hidden_param = float(self._sample_instance(read_options))
+        unknown = sorted(set(read_options) - read_options.read)
+        if unknown:
+            raise ValueError(
+                f"unknown reset option(s) {unknown} for {type(self).__name__}: expected only the keys it reads "
+                f"({sorted(read_options.read)}), got {sorted(read_options)}"
+            )
         model = self._make_model()
         if model is not self.model:
             self._close_renderers()
@@ -275,43 +324,76 @@ class AttemptEnv(gym.Env):
         self._outcome_array = np.zeros((self.num_points, 3), dtype=np.float32)
         self._last_action = np.zeros(self.action_dim, dtype=np.float32)
         self._has_outcome = False
-        return self._observation(), self._info(is_success=False, action_clipped=False, physics_unstable=False)
+        self._attempts_made = 0
+        self._last_success = False
+        # No privileged entry at reset: under SAME_STEP autoreset a vector env replaces a finished episode's
+        # top-level info with the reset's, which must not carry the next episode's hidden value.
+        return self._observation(), {"is_success": False, "action_clipped": False, "physics_unstable": False}
 
     def step(self, action: np.ndarray) -> tuple[dict[str, np.ndarray], float, bool, bool, dict[str, Any]]:
         """Execute one whole attempt; a physics blow-up makes it a failure with a finite observation."""
         if self.data is None:
             raise RuntimeError("call reset() before step()")
         executed, action_clipped = self._validate_action(action)
-        if not self.keeps_state:
-            self.set_state(self._initial_state)
-        pre_attempt_state = self.get_state()
-        self.data.warning.number[:] = 0
-        physics_unstable = False
-        try:
-            self._execute_attempt(executed.astype(np.float64))
-        except PhysicsUnstable as error:
-            logger.info("attempt ended as a failure: %s", error)
-            physics_unstable = True
-            self.set_state(pre_attempt_state)
-        is_success = (not physics_unstable) and bool(self._is_success())
+        is_success, physics_unstable = self._run_attempt(executed)
         self._outcome_array = np.asarray(self._outcome(), dtype=np.float32)
         frame = self.capture_cloud() if self.keeps_state else self._initial_frame
         self.scene_cloud = self.sample_cloud(*frame)
         self._last_action = executed
         self._has_outcome = True
+        self._attempts_made += 1
+        self._last_success = is_success
         info = self._info(is_success=is_success, action_clipped=action_clipped, physics_unstable=physics_unstable)
         return self._observation(), attempt_reward(is_success), is_success, False, info
 
+    def judge_attempt(self, action: np.ndarray) -> bool:
+        """Physics only: would `action` succeed from the current scene? Simulates the attempt exactly as `step()`
+        does (same clipping, same physics) but captures no point cloud and leaves the env as it was, so searches
+        over many actions (tests, benchmarks, the physical-limit oracle) run at simulation speed."""
+        if self.data is None:
+            raise RuntimeError("call reset() before judge_attempt()")
+        saved_state = self.get_state()
+        try:
+            is_success, _ = self._run_attempt(self._validate_action(action)[0])
+        finally:
+            self.set_state(saved_state)
+        return is_success
+
+    def _run_attempt(self, executed: np.ndarray) -> tuple[bool, bool]:
+        """Simulate one attempt from the scene it starts from and judge it: (is_success, physics_unstable)."""
+        if not self.keeps_state:
+            self.set_state(self._initial_state)
+        pre_attempt_state = self.get_state()
+        self.data.warning.number[:] = 0
+        try:
+            self._execute_attempt(executed.astype(np.float64))
+            return bool(self._is_success()), False
+        except PhysicsUnstable as error:
+            logger.info("attempt ended as a failure: %s", error)
+            self.set_state(pre_attempt_state)
+            return False, True
+
     def render(self) -> np.ndarray:
         """(H, W, 3) uint8 RGB frame of the current state from the viewing camera (the model's free camera if the
-        task defines no camera named `view_camera_name`). It also draws `cloud_hidden_geom_groups` (the hand)."""
+        task defines no camera named `view_camera_name`). It also draws `cloud_hidden_geom_groups` (the hand).
+
+        After an attempt the frame shows what happened, so that stock `lerobot-eval` videos can be read: a
+        magenta sphere at the executed action's point (plus an arrow along its direction for 6-D actions), the
+        attempt number in the top-left corner, and a green tint when the attempt succeeded."""
         if self.data is None:
             raise RuntimeError("call reset() before render()")
         if self._view_renderer is None:
             self._view_renderer = mujoco.Renderer(self.model, height=self.view_height_px, width=self.view_width_px)
         camera_id = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_CAMERA, self.view_camera_name)
         self._view_renderer.update_scene(self.data, camera=camera_id, scene_option=self._view_option)
-        return self._view_renderer.render().copy()
+        if self._has_outcome:
+            _add_action_marker(self._view_renderer.scene, self._last_action)
+        frame = self._view_renderer.render().copy()
+        if self._has_outcome:
+            if self._last_success:
+                frame = (0.7 * frame + 0.3 * np.array(_SUCCESS_TINT_RGB)).astype(np.uint8)
+            _draw_number(frame, self._attempts_made)
+        return frame
 
     def close(self) -> None:
         """Free the OpenGL contexts of the point-cloud and viewing renderers."""
@@ -375,11 +457,13 @@ class AttemptEnv(gym.Env):
         self.simulate(settle_steps)
 
     def move_actuators(
-        self, actuator_ids: np.ndarray, target: np.ndarray, speed: float, settle_steps: int = 0
-    ) -> None:
+        self, actuator_ids: np.ndarray, target: np.ndarray, speed: float, settle_steps: int = 0,
+        stop: Callable[[], bool] | None = None,
+    ) -> bool:
         """Drive the setpoints (`data.ctrl`) of the given actuators along a straight line to `target` at constant
         `speed` (ctrl units per second, e.g. m/s for slide position actuators), one waypoint per physics step,
-        then simulate `settle_steps`; the ctrl twin of `move_mocap` for hands of finite strength."""
+        then simulate `settle_steps`; the ctrl twin of `move_mocap` for hands of finite strength. If `stop()`
+        becomes true after a step, the sweep ends there (setpoints left where they were); returns whether it did."""
         ids = np.asarray(actuator_ids, dtype=int)
         start = self.data.ctrl[ids].copy()
         target = np.asarray(target, dtype=np.float64)
@@ -387,8 +471,9 @@ class AttemptEnv(gym.Env):
         def place(fraction: float) -> None:
             self.data.ctrl[ids] = start + fraction * (target - start)
 
-        self._sweep(float(np.linalg.norm(target - start)) / speed, place)
+        stopped = self._sweep(float(np.linalg.norm(target - start)) / speed, place, stop)
         self.simulate(settle_steps)
+        return stopped
 
     def capture_cloud(self) -> tuple[np.ndarray, np.ndarray]:
         """Render the point-cloud cameras now: every visible object point and its geom id (full resolution)."""
@@ -434,21 +519,42 @@ class AttemptEnv(gym.Env):
 
     @staticmethod
     def hidden_param_option(options: dict[str, Any]) -> float | None:
-        """The `options={"hidden_param": value}` reset convention that fixes the hidden value of an episode."""
+        """The `options={"hidden_param": value}` reset convention that fixes the hidden value of an episode
+        (a finite number; each task checks its own range)."""
         value = options.get("hidden_param")
-        return None if value is None else float(value)
+        return None if value is None else require_finite('reset option "hidden_param"', value)
 
     # ------------------------------------------------------------------ internals
 
-    def _sweep(self, duration_s: float, place: Callable[[float], None]) -> None:
+    def _sweep(
+        self, duration_s: float, place: Callable[[float], None], stop: Callable[[], bool] | None = None
+    ) -> bool:
         """Call `place(fraction)` for fraction in (0, 1] before each physics step over `duration_s` (>= 1 step),
-        with the same stability checks as `simulate`."""
+        with the same stability checks as `simulate`; end early (returning True) once `stop()` is true."""
         num_steps = max(1, math.ceil(duration_s / self.model.opt.timestep))
         for k in range(1, num_steps + 1):
             place(k / num_steps)
             self._mj_step(1)
-            if k % self.stability_check_steps == 0 or k == num_steps:
+            stopped = stop is not None and stop()
+            if stopped or k % self.stability_check_steps == 0 or k == num_steps:
                 self.check_stable()
+            if stopped:
+                return True
+        return False
+
+    def simulate_until_rest(
+        self, speed: Callable[[], float], rest_speed: float, max_duration_s: float, check_steps: int = 5,
+        consecutive_checks: int = 2,
+    ) -> bool:
+        """Simulate until `speed()` stays below `rest_speed` at `consecutive_checks` checks `check_steps` physics
+        steps apart, or `max_duration_s` passed; return whether the part came to rest (success is judged at rest)."""
+        at_rest = 0
+        for _ in range(max(1, math.ceil(max_duration_s / (self.model.opt.timestep * check_steps)))):
+            self.simulate(check_steps)
+            at_rest = at_rest + 1 if speed() < rest_speed else 0
+            if at_rest >= consecutive_checks:
+                return True
+        return False
 
     def _mj_step(self, num_steps: int) -> None:
         try:
@@ -476,11 +582,12 @@ class AttemptEnv(gym.Env):
         }
 
     def _info(self, is_success: bool, action_clipped: bool, physics_unstable: bool) -> dict[str, Any]:
+        # "privileged" is ground truth for datasets, probes and plots; it must never be given to a policy.
         return {
             "is_success": bool(is_success),
-            "hidden_param": float(self.hidden_param),
             "action_clipped": bool(action_clipped),
             "physics_unstable": bool(physics_unstable),
+            "privileged": {"hidden_param": float(self.hidden_param)},
         }
 
     def _name_to_id(self, kind: mujoco.mjtObj, name: str) -> int:
@@ -496,3 +603,42 @@ class AttemptEnv(gym.Env):
         if self._view_renderer is not None:
             self._view_renderer.close()
             self._view_renderer = None
+
+
+_MARKER_RGBA = (1.0, 0.1, 0.9, 1.0)
+_MARKER_RADIUS_M = 0.02
+_ARROW_LENGTH_M = 0.12
+_SUCCESS_TINT_RGB = (40, 220, 60)
+# 3 x 5 bitmaps of the digits (rows top to bottom, "1" = lit), for the attempt number drawn by render().
+_DIGITS = ("111101101101111", "010110010010111", "111001111100111", "111001111001111", "101101111001001",
+           "111100111001111", "111100111101111", "111001001001001", "111101111101111", "111101111001111")
+
+
+def _add_action_marker(scene: mujoco.MjvScene, action: np.ndarray) -> None:
+    """Append a sphere at `action[:3]` (and, for 6-D actions, an arrow along `action[3:6]`) to a built scene."""
+    point = np.asarray(action[:3], dtype=np.float64)
+    geoms = [(mujoco.mjtGeom.mjGEOM_SPHERE, None)]
+    if len(action) >= 6:
+        geoms.append((mujoco.mjtGeom.mjGEOM_ARROW, point + _ARROW_LENGTH_M * np.asarray(action[3:6], np.float64)))
+    for geom_type, end in geoms:
+        if scene.ngeom >= scene.maxgeom:
+            return
+        geom = scene.geoms[scene.ngeom]
+        mujoco.mjv_initGeom(geom, geom_type, np.array([_MARKER_RADIUS_M, 0.0, 0.0]), point, np.eye(3).ravel(),
+                            np.array(_MARKER_RGBA, dtype=np.float32))
+        if end is not None:
+            mujoco.mjv_connector(geom, geom_type, 0.4 * _MARKER_RADIUS_M, point, end)
+        scene.ngeom += 1
+
+
+def _draw_number(frame: np.ndarray, number: int, scale_px: int = 5, margin_px: int = 8) -> None:
+    """Draw `number` in white on a dark box in the frame's top-left corner (in place)."""
+    digits = str(number)
+    width_px = len(digits) * 4 * scale_px
+    frame[margin_px - 2 : margin_px + 5 * scale_px + 2, margin_px - 2 : margin_px + width_px + 1] = 30
+    for index, digit in enumerate(digits):
+        glyph = np.array([c == "1" for c in _DIGITS[int(digit)]]).reshape(5, 3)
+        pixels = np.kron(glyph, np.ones((scale_px, scale_px), dtype=bool))
+        left = margin_px + index * 4 * scale_px
+        region = frame[margin_px : margin_px + 5 * scale_px, left : left + 3 * scale_px]
+        region[pixels[: region.shape[0], : region.shape[1]]] = 255

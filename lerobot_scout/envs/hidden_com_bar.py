@@ -4,8 +4,8 @@ target drags through a weld (so contacts stay soft and bounded even when the han
 The bar's visible geometry (length, square cross-section, pose) is randomised per instance and is the same for
 any centre of mass: the CoM lives only in the body's inertial frame (`body_ipos`), set in place each reset, as
 for a hollow bar with a hidden weight inside. Sizes follow the HAVE uneven bar (cross-section 0.02-0.05 m, CoM
-offset uniform in +-(0.9 L/2 - 0.05) m) with the length narrowed from 0.4-1.0 m to 0.4-0.8 m so the bar stays
-in the tabletop camera's view and a lifted, tilted bar stays clear of the table.
+offset uniform in +-(0.9 L/2 - 0.05) m); Pick Bar uses HAVE's length 0.4-1.0 m, Push Bar 0.4-0.8 m (a pushed bar
+turns and slides, and must stay on the table and in view).
 """
 
 from __future__ import annotations
@@ -41,6 +41,8 @@ class HiddenComBarEnv(AttemptEnv):
     bar_centre_range_m = 0.05  # the bar's middle is uniform in this square around the origin
     hand_park_pos_m = np.array([0.0, 0.5, 0.5])  # where the hand waits between attempts (out of the way)
     hand_approach_height_m = 0.12  # the hand appears this far above its first waypoint, in free space
+    rest_rad_s = 0.05  # success is judged with the bar at rest: slower than these (documented per task)
+    rest_m_s = 0.02
 
     def __init__(
         self,
@@ -52,6 +54,7 @@ class HiddenComBarEnv(AttemptEnv):
     ) -> None:
         super().__init__(action_low, action_high, num_points, point_noise_std_m, render_mode)
         self._bar_model = load_asset_model(self.asset_file)
+        self._bar_body = self._bar_model.body("bar").id
         self.bar_length_m = self.bar_width_m = self.bar_yaw_rad = float("nan")
         self.bar_centre_m = np.zeros(2)
 
@@ -68,7 +71,10 @@ class HiddenComBarEnv(AttemptEnv):
         if com_offset_m is None:
             return float(rng.uniform(-limit_m, limit_m))
         if abs(com_offset_m) > limit_m:
-            raise ValueError(f"hidden_param {com_offset_m} m is outside +-{limit_m:.3f} m for this bar")
+            raise ValueError(
+                f'reset option "hidden_param" (CoM offset) must be within +-{limit_m:.3f} m for this bar, '
+                f"got {com_offset_m} m"
+            )
         return com_offset_m
 
     def _make_model(self) -> mujoco.MjModel:
@@ -114,6 +120,19 @@ class HiddenComBarEnv(AttemptEnv):
     def bar_axis(self) -> np.ndarray:
         """Current unit vector along the bar (its local +x axis) in the world frame."""
         return self.data.body("bar").xmat.reshape(3, 3)[:, 0].copy()
+
+    def bar_speed(self) -> tuple[float, float]:
+        """The bar's current angular (rad/s) and linear (m/s, of its body origin) speed."""
+        velocity = self.data.cvel[self._bar_body]  # (angular, linear about the subtree CoM) in the world frame
+        angular = np.linalg.norm(velocity[:3])
+        linear = np.linalg.norm(velocity[3:] + np.cross(velocity[:3], self.data.xpos[self._bar_body] -
+                                                         self.data.subtree_com[self.model.body_rootid[self._bar_body]]))
+        return float(angular), float(linear)
+
+    def bar_at_rest_ratio(self) -> float:
+        """The bar's speed as a multiple of the rest bounds `rest_rad_s` / `rest_m_s` (< 1: at rest)."""
+        angular, linear = self.bar_speed()
+        return max(angular / self.rest_rad_s, linear / self.rest_m_s)
 
     def bar_centre(self) -> np.ndarray:
         """Current world position of the bar's geometric middle (not its CoM)."""

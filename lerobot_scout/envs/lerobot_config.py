@@ -20,6 +20,17 @@ from . import NAMESPACE, TASKS
 _ACTION_DIMS = {"scout_ambiguous_door": 6}
 
 
+def contract_env_features(action_dim: int, num_points: int) -> tuple[dict[str, PolicyFeature], dict[str, str]]:
+    """The env features of docs/interaction_contract.md and their LeRobot keys, for any env that speaks it
+    (the simulated tasks and the robot env)."""
+    features = {
+        ACTION: PolicyFeature(type=FeatureType.ACTION, shape=(action_dim,)),
+        "agent_pos": PolicyFeature(type=FeatureType.STATE, shape=(action_dim + 1,)),
+        "environment_state": PolicyFeature(type=FeatureType.ENV, shape=(2, num_points, 3)),
+    }
+    return features, {ACTION: ACTION, "agent_pos": OBS_STATE, "environment_state": OBS_ENV_STATE}
+
+
 @dataclass
 class ScoutEnvConfig(EnvConfig):
     """Shared by every SCOUT task; the registered subclasses only fix `task` and `action_dim`."""
@@ -28,18 +39,13 @@ class ScoutEnvConfig(EnvConfig):
     task: str | None = None
     fps: int = 4  # one attempt per step; also the rate of the eval videos
     num_points: int = 1200
-    point_noise_std_m: float = 0.0
+    point_noise_std_m: float | None = None  # None: the task's own default (Pick Bar 0.002 m, the others 0)
     features: dict[str, PolicyFeature] = field(default_factory=dict)
     features_map: dict[str, str] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         # Derived from num_points / action_dim, so a CLI override of num_points keeps them consistent.
-        self.features = {
-            ACTION: PolicyFeature(type=FeatureType.ACTION, shape=(self.action_dim,)),
-            "agent_pos": PolicyFeature(type=FeatureType.STATE, shape=(self.action_dim + 1,)),
-            "environment_state": PolicyFeature(type=FeatureType.ENV, shape=(2, self.num_points, 3)),
-        }
-        self.features_map = {ACTION: ACTION, "agent_pos": OBS_STATE, "environment_state": OBS_ENV_STATE}
+        self.features, self.features_map = contract_env_features(self.action_dim, self.num_points)
 
     @property
     def package_name(self) -> str:
@@ -51,7 +57,10 @@ class ScoutEnvConfig(EnvConfig):
 
     @property
     def gym_kwargs(self) -> dict:
-        return {"num_points": self.num_points, "point_noise_std_m": self.point_noise_std_m}
+        kwargs = {"num_points": self.num_points}
+        if self.point_noise_std_m is not None:
+            kwargs["point_noise_std_m"] = self.point_noise_std_m
+        return kwargs
 
 
 def _register(gym_task: str, env_type: str) -> type[ScoutEnvConfig]:

@@ -5,8 +5,11 @@ instance locks one of them with an equality constraint (mode 0: hinged, mode 1: 
 force-limited slide servos starts under the lid's front tab, next to the tab's flange, and moves in a straight
 line to the commanded point at constant speed. Lifting opens a hinged lid; pushing towards +y slides a sliding
 lid off the box; the wrong push stalls against the locked joint and leaves the lid closed, which tells the
-policy which mechanism it faces. Success: hinge angle >= `HINGE_OPEN_RAD` or slide >= `SLIDE_OPEN_M`, with the
-hand still at its final point. The box (with the finger's start) is shifted on the table per instance.
+policy which mechanism it faces. The motion is force-guarded as a whole (`FingerPushEnv`): a push with both a
+lifting and a sideways part stalls in both modes, so no single action opens both (no blind solution).
+Success, judged after the lid has settled with the finger held where it stopped: hinge angle >=
+`HINGE_OPEN_RAD` or slide >= `SLIDE_OPEN_M`, with the lid at rest (hinge speed < `REST_HINGE_RAD_S` and slide
+speed < `REST_SLIDE_M_S`). The box (with the finger's start) is shifted on the table per instance.
 
 Action: the 3-D final target of the finger (world frame, metres). Two valid options, one per mechanism.
 """
@@ -32,6 +35,8 @@ class OpenBoxEnv(FingerPushEnv):
 
     HINGE_OPEN_RAD = 0.75
     SLIDE_OPEN_M = 0.15  # of the rail's 0.18 m
+    REST_HINGE_RAD_S = 0.05  # the lid counts as at rest below these joint speeds
+    REST_SLIDE_M_S = 0.01
     ACTION_LOW = (-0.35, -0.25, 0.02)
     ACTION_HIGH = (0.1, 0.25, 0.35)
     # Final finger point per mechanism before the shift: up and back along the lid's opening arc / sideways
@@ -44,6 +49,8 @@ class OpenBoxEnv(FingerPushEnv):
         joint = lambda name: mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, name)  # noqa: E731
         self._hinge_qpos = model.jnt_qposadr[joint("lid_hinge")]
         self._slide_qpos = model.jnt_qposadr[joint("lid_slide")]
+        self._hinge_qvel = model.jnt_dofadr[joint("lid_hinge")]
+        self._slide_qvel = model.jnt_dofadr[joint("lid_slide")]
         self._locks = {
             mode: mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_EQUALITY, name)
             for mode, name in ((HINGED, "lock_slide"), (SLIDING, "lock_hinge"))
@@ -56,10 +63,18 @@ class OpenBoxEnv(FingerPushEnv):
     def _object_geom_ids(self) -> np.ndarray:
         return self.geom_ids_of_bodies("box", "lid")
 
+    def part_speed(self) -> float:
+        """The lid's joint speeds as a multiple of their rest bounds (< 1: at rest)."""
+        return max(
+            abs(self.data.qvel[self._hinge_qvel]) / self.REST_HINGE_RAD_S,
+            abs(self.data.qvel[self._slide_qvel]) / self.REST_SLIDE_M_S,
+        )
+
     def _is_success(self) -> bool:
         hinge_rad = self.data.qpos[self._hinge_qpos]
         slide_m = self.data.qpos[self._slide_qpos]
-        return bool(hinge_rad >= self.HINGE_OPEN_RAD or slide_m >= self.SLIDE_OPEN_M)
+        opened = hinge_rad >= self.HINGE_OPEN_RAD or slide_m >= self.SLIDE_OPEN_M
+        return bool(opened and self.part_speed() < 1.0)
 
     def expert_action(self) -> np.ndarray:
         """The final finger point that opens this mechanism."""

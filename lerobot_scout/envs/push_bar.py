@@ -9,8 +9,15 @@ instance). So a push at offset e from the CoM turns the bar at a rate proportion
 L^2 for a push of d, continuous in e (everything through finger-bar contact and MuJoCo dynamics, nothing
 scripted). Coulomb table friction is deliberately not used: on a thin bar it makes the motion bang-bang (any
 offset pivots the bar about its far end), so the outcome would reveal only the side of the CoM.
-Success: the bar moved forward at least `min_translation_m` with |yaw change| below `yaw_tolerance_rad`.
-Outcome: the bar's point cloud after the push.
+Success, judged once the bar is at rest (angular speed < `rest_rad_s`, speed < `rest_m_s`, at most
+`max_settle_s` after the push): the bar moved forward at least `min_translation_m` with |yaw change| below
+`yaw_tolerance_rad`. Outcome: the bar's point cloud at rest after the push.
+
+The yaw is two-fold ambiguous, exactly: with k = L / sqrt(12) the bar's radius of gyration about its CoM, a
+push at offset e from the CoM and one at offset k^2 / e on the same side turn the bar about the same pole
+(the rigid motion's centre of rotation P satisfies (P - c)(a - c) = -k^2 for contact a and CoM c along the
+bar). So one outcome gives two candidate CoMs, one within k of the contact and one beyond; a second push, or
+the prior (the CoM lies within +-(0.9 L/2 - 0.05) m), tells them apart.
 """
 
 from __future__ import annotations
@@ -20,6 +27,7 @@ import math
 import mujoco
 import numpy as np
 
+from .base import require_finite
 from .hidden_com_bar import HiddenComBarEnv
 
 
@@ -32,6 +40,7 @@ class PushBarEnv(HiddenComBarEnv):
     descend_speed_m_s = 0.5
     push_speed_m_s = 0.25
     settle_duration_s = 0.2
+    max_settle_s = 0.5
     drag_time_constant_s = 0.05  # a free-sliding bar's speed decays by e in this time (table viscous friction)
 
     def __init__(
@@ -50,9 +59,10 @@ class PushBarEnv(HiddenComBarEnv):
             point_noise_std_m=point_noise_std_m,
             render_mode=render_mode,
         )
-        self.push_distance_m = push_distance_m
-        self.min_translation_m = min_translation_m
-        self.yaw_tolerance_rad = yaw_tolerance_rad
+        self.push_distance_m = require_finite("push_distance_m", push_distance_m, minimum=0.0, strictly_above=True)
+        self.min_translation_m = require_finite("min_translation_m", min_translation_m, minimum=0.0)
+        self.yaw_tolerance_rad = require_finite("yaw_tolerance_rad", yaw_tolerance_rad, minimum=0.0,
+                                                strictly_above=True)
 
     def _make_model(self) -> mujoco.MjModel:
         model = super()._make_model()
@@ -84,6 +94,7 @@ class PushBarEnv(HiddenComBarEnv):
         self.move_mocap("target", start, self.descend_speed_m_s)
         self.move_mocap("target", action + self.push_distance_m * direction, self.push_speed_m_s)
         self.simulate(round(self.settle_duration_s / self.model.opt.timestep))
+        self.simulate_until_rest(self.bar_at_rest_ratio, 1.0, self.max_settle_s)
 
     def bar_yaw_change_rad(self) -> float:
         """Signed change of the bar's yaw since the start of the attempt, in (-pi/2, pi/2] (a bar has no head)."""
@@ -97,9 +108,10 @@ class PushBarEnv(HiddenComBarEnv):
         return float((self.bar_centre() - start) @ self.push_direction())
 
     def _is_success(self) -> bool:
-        return (
+        return bool(
             self.bar_translation_m() > self.min_translation_m
             and abs(self.bar_yaw_change_rad()) < self.yaw_tolerance_rad
+            and self.bar_at_rest_ratio() < 1.0
         )
 
     def expert_action(self) -> np.ndarray:

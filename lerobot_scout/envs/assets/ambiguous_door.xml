@@ -4,8 +4,16 @@
   World frame: the doorway lies in the plane x = 0 (the closed door's front face), the cameras look from +x,
   z is up, the door's lower edge is 0.1 m above the floor. The geometry below is the largest door of the
   instance distribution; `AmbiguousDoorEnv` rewrites it in place for every instance (width, height,
-  thickness, hinge side, handle, joint axis sign, mass and inertia), so one compiled model and one set of
-  renderers serve all doors. Only the door body and the suction tip collide, and only with each other.
+  thickness, hinge side, handle, joint axis sign and range, hinge damping, mass and inertia, door stop), so
+  one compiled model and one set of renderers serve all doors.
+
+  Collisions (contype / conaffinity bits): the door (panel, handle) collides with the frame, the door stop and
+  the suction tip; the tip collides with the door and the frame, never with the stop; the floor with nothing.
+  While the suction holds, the env gives the tip contype = conaffinity = 4: it still collides with the frame
+  (conaffinity 5) but no longer with the door it is attached to (the cup is the contact).
+  The door stop is a strip of the frame on the side the door does not open to: it is what holds a closed door
+  against a push or pull the wrong way (the joint range lets the door go past closed). It is drawn by no camera
+  (group 4): a visible stop would give push/pull away.
 -->
 <mujoco model="ambiguous_door">
   <compiler angle="radian"/>
@@ -15,30 +23,33 @@
   </visual>
   <default>
     <default class="frame">
-      <geom type="box" contype="0" conaffinity="0" rgba="0.45 0.45 0.5 1" group="0"/>
+      <geom type="box" contype="1" conaffinity="5" rgba="0.45 0.45 0.5 1" group="0"/>
     </default>
     <default class="door">
       <!-- Mass and inertia are set per instance by the env, so the geoms themselves carry none. -->
-      <geom type="box" contype="1" conaffinity="1" mass="0" rgba="0.62 0.45 0.3 1" group="0"/>
+      <geom type="box" contype="1" conaffinity="3" mass="0" rgba="0.62 0.45 0.3 1" group="0"/>
     </default>
     <default class="handle">
-      <geom type="box" contype="1" conaffinity="1" mass="0" rgba="0.75 0.75 0.72 1" group="0"/>
+      <geom type="box" contype="1" conaffinity="3" mass="0" rgba="0.75 0.75 0.72 1" group="0"/>
     </default>
   </default>
   <worldbody>
     <!-- No shadows: a shadow pass would triple the cost of every point-cloud render. -->
     <light pos="1.5 0.8 2.5" dir="-0.5 -0.3 -1" directional="true" castshadow="false"/>
-    <geom name="floor" type="plane" size="2 2 0.01" contype="0" conaffinity="0" rgba="0.82 0.82 0.78 1"/>
+    <!-- The third size is the rendering grid spacing: a fine grid would dominate the point-cloud render time. -->
+    <geom name="floor" type="plane" size="2 2 0.5" contype="0" conaffinity="0" rgba="0.82 0.82 0.78 1"/>
 
     <geom name="jamb_left" class="frame" pos="-0.02 -0.354 0.6" size="0.03 0.025 0.554"/>
     <geom name="jamb_right" class="frame" pos="-0.02 0.354 0.6" size="0.03 0.025 0.554"/>
     <geom name="head" class="frame" pos="-0.02 0 1.129" size="0.03 0.379 0.025"/>
     <geom name="sill" class="frame" pos="-0.02 0 0.071" size="0.03 0.379 0.025"/>
+    <geom name="door_stop" type="box" pos="-0.045 0.29 0.6" size="0.005 0.01 0.5" contype="2" conaffinity="0"
+          group="4" rgba="0.45 0.45 0.5 1"/>
 
     <body name="door" pos="-0.02 -0.3 0.1">
       <inertial pos="0 0.3 0.5" mass="12" diaginertia="1.36 1.0016 0.3616"/>
-      <joint name="hinge" type="hinge" axis="0 0 1" range="0 1.5707963267948966" limited="true"
-             damping="2" frictionloss="0.5" armature="0.01"/>
+      <joint name="hinge" type="hinge" axis="0 0 1" range="-0.3 1.9" limited="true"
+             damping="10" frictionloss="0.5" armature="0.01"/>
       <geom name="panel" class="door" pos="0 0.3 0.5" size="0.02 0.3 0.5"/>
       <geom name="handle_post_low" class="handle" pos="0.032 0.54 0.45" size="0.012 0.006 0.006"/>
       <geom name="handle_post_high" class="handle" pos="0.032 0.54 0.55" size="0.012 0.006 0.006"/>

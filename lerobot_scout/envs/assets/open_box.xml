@@ -24,7 +24,7 @@
     </default>
     <default class="hand">
       <joint type="slide" damping="5" armature="0.01"/>
-      <position kp="2000" kv="100" forcerange="-25 25" ctrlrange="-0.6 0.6"/>
+      <position kp="2000" kv="50" forcerange="-60 60" ctrlrange="-0.6 0.6"/>
     </default>
   </default>
   <asset>
@@ -61,6 +61,7 @@
         <joint name="hand_x" class="hand" axis="1 0 0"/>
         <joint name="hand_y" class="hand" axis="0 1 0"/>
         <joint name="hand_z" class="hand" axis="0 0 1"/>
+        <site name="fingertip" type="sphere" size="0.0135" group="2" rgba="0 0 0 0"/>
         <geom name="finger" type="sphere" size="0.012" mass="0.3" contype="3" conaffinity="3" group="2"
               rgba="0.25 0.25 0.3 1"/>
         <geom name="hand_arm" type="cylinder" fromto="0 0 0.012 -0.05 0 0.3" size="0.008" contype="0"
@@ -72,6 +73,10 @@
     <joint name="lock_hinge" joint1="lid_hinge" solref="0.004 1"/>
     <joint name="lock_slide" joint1="lid_slide" solref="0.004 1"/>
   </equality>
+  <sensor>
+    <!-- Normal contact force on the finger: the env stops the whole motion when it exceeds a threshold. -->
+    <touch name="fingertip" site="fingertip"/>
+  </sensor>
   <actuator>
     <position name="hand_x" class="hand" joint="hand_x"/>
     <position name="hand_y" class="hand" joint="hand_y"/>

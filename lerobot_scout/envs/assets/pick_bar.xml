@@ -21,8 +21,9 @@
   <worldbody>
     <light pos="0.3 -0.5 1.5" dir="-0.2 0.4 -1" diffuse="0.8 0.8 0.8"/>
     <geom name="table" type="plane" size="1 1 0.05" material="table" contype="1" conaffinity="1" friction="0.8"/>
-    <camera name="cloud" pos="0 -0.75 0.75" xyaxes="1 0 0 0 0.71 0.71" fovy="45"/>
-    <camera name="view" pos="0.6 -0.8 0.55" xyaxes="0.800 0.600 -0.000 -0.255 0.340 0.905" fovy="55"/>
+    <!-- The depth camera stands back far enough that a whole bar of up to 1.0 m (HAVE) stays in view. -->
+    <camera name="cloud" pos="0 -1.0 1.0" xyaxes="1 0 0 0 0.707 0.707" fovy="55"/>
+    <camera name="view" pos="0.8 -1.05 0.7" xyaxes="0.800 0.600 -0.000 -0.255 0.340 0.905" fovy="55"/>
 
     <!-- The bar: one visible box; its CoM (ipos), mass and inertia are set per instance. -->
     <body name="bar" pos="0 0 0.02" simple="false">

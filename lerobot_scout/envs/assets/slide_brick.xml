@@ -20,7 +20,7 @@
     <geom name="table" type="plane" size="1 0.5 0.05" pos="0.3 0 0" material="table" priority="1"
           friction="0.5 0.005 0.0001"/>
     <!-- Target zone: a green stripe across the table (visual only); success = brick centre at rest inside it. -->
-    <geom name="target_zone" type="box" size="0.02 0.25 0.0005" pos="0.35 0 0.0005" contype="0" conaffinity="0"
+    <geom name="target_zone" type="box" size="0.02 0.25 0.0005" pos="0.45 0 0.0005" contype="0" conaffinity="0"
           rgba="0.2 0.75 0.3 1"/>
     <camera name="cloud" pos="0.42 -0.55 0.65" xyaxes="1.000 -0.000 0.000 0.000 0.763 0.646" fovy="55"/>
     <camera name="view" pos="0.75 -0.55 0.35" xyaxes="0.774 0.633 0 -0.280 0.342 0.897" fovy="50"/>

@@ -18,7 +18,7 @@
     </default>
     <default class="hand">
       <joint type="slide" damping="5" armature="0.01"/>
-      <position kp="2000" kv="100" forcerange="-25 25" ctrlrange="-0.6 0.6"/>
+      <position kp="2000" kv="50" forcerange="-60 60" ctrlrange="-0.6 0.6"/>
     </default>
   </default>
   <asset>
@@ -42,7 +42,8 @@
       </body>
       <!-- The handle: a cap on the pivot and a lever towards -x ending in a slot of two plates. -->
       <body name="handle" pos="0 0 0.15">
-        <joint name="pivot" type="hinge" axis="0 0 1" range="0 1.2" damping="0.05" frictionloss="0.02"/>
+        <joint name="pivot" type="hinge" axis="0 0 1" range="0 1.2" damping="0.05" frictionloss="0.02"
+               solreflimit="0.004 1"/>
         <geom name="cap" class="handle" type="cylinder" size="0.022 0.01"/>
         <geom name="lever" class="handle" type="box" size="0.06 0.008 0.006" pos="-0.06 0 0"/>
         <geom name="slot_left" class="handle" type="box" size="0.02 0.002 0.0125" pos="-0.1 0.015 0.0185"/>
@@ -53,12 +54,17 @@
         <joint name="hand_x" class="hand" axis="1 0 0"/>
         <joint name="hand_y" class="hand" axis="0 1 0"/>
         <joint name="hand_z" class="hand" axis="0 0 1"/>
+        <site name="fingertip" type="sphere" size="0.0115" group="2" rgba="0 0 0 0"/>
         <geom name="finger" type="sphere" size="0.01" mass="0.3" contype="3" conaffinity="3" group="2" rgba="0.25 0.25 0.3 1"/>
         <geom name="hand_arm" type="cylinder" fromto="0 0 0.01 -0.05 0 0.3" size="0.007" contype="0"
               conaffinity="0" group="2" mass="0.01" rgba="0.25 0.25 0.3 1"/>
       </body>
     </body>
   </worldbody>
+  <sensor>
+    <!-- Normal contact force on the finger: the env stops the whole motion when it exceeds a threshold. -->
+    <touch name="fingertip" site="fingertip"/>
+  </sensor>
   <actuator>
     <position name="hand_x" class="hand" joint="hand_x"/>
     <position name="hand_y" class="hand" joint="hand_y"/>

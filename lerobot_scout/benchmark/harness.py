@@ -1,0 +1,439 @@
+"""Cells of the benchmark (task x method): settings, seeds, datasets, training, evaluation, resumable cell files.
+
+Layout of a benchmark folder `DIR`:
+
+    DIR/benchmark.json                    the protocol (sizes, seeds, OOD flag): a rerun with other ones is refused
+    DIR/datasets/<task>/                  one LeRobotDataset per task, written by `scout-generate` (reused)
+    DIR/train/<task>/<method>/            `lerobot-train --output_dir` of a learned method; TRAINED.json once done
+    DIR/train/<task>/<method>.log         its log
+    DIR/cells/<task>/<method>.json        a finished (or failed) cell: per-episode seeds, attempts, successes
+    DIR/report.md, report.csv, results.json, *.png   regenerated from the cells (see report.py)
+
+A cell file is written atomically once the cell is over, so an interrupt loses at most the running cell; a rerun
+skips every cell whose file says "done" and retries failed ones.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import json
+import os
+import platform
+import re
+import shutil
+import subprocess
+import sys
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from lerobot_scout.benchmark.agents import CheckpointMismatch, check_checkpoint
+from lerobot_scout.benchmark.counting import count_episodes, rollout_attempts
+from lerobot_scout.envs import MAX_ATTEMPTS, TASKS
+
+# Method name -> registered LeRobot policy type (None: a reference agent, not learned).
+METHODS: dict[str, str | None] = {
+    "scout": "scout",
+    "raw_gmm": "scout_raw_gmm",
+    "history_gmm": "scout_history_gmm",
+    "pearl": "scout_pearl",
+    "expert": None,
+    "random": None,
+    "oracle": None,
+}
+DOOR_ENV_TYPE = "scout_ambiguous_door"
+DOOR_ADAPTATION_STEPS = (1, 5)  # SCOUT on the door is evaluated with both (the paper's Table 2)
+TRAINED_MARKER = "TRAINED.json"
+CELL_FORMAT = 1
+# Separates the evaluation seed stream from anything else drawn from the benchmark seed.
+_EVALUATION_STREAM = 0x5C0E7
+
+
+class BenchmarkError(ValueError):
+    """A user error (bad name, mismatched folder, wrong checkpoint): the CLI prints it on one line, exit 2."""
+
+
+@dataclass(frozen=True)
+class Sizes:
+    """Everything that decides a cell's numbers; stored in DIR/benchmark.json."""
+
+    dataset_episodes: int = 600
+    attempts_per_episode: int = 10
+    expert_fraction: float = 0.3
+    num_points: int = 256
+    train_steps: int = 1000
+    batch_size: int = 16
+    history_length: int = 4
+    eval_episodes: int = 400
+    eval_batch_size: int = 50
+    oracle_grid_size: int = 33
+    seed: int = 0
+
+
+FULL = Sizes()
+QUICK = Sizes(dataset_episodes=200, train_steps=200, eval_episodes=100, eval_batch_size=50, oracle_grid_size=17)
+
+
+def canonical_task(name: str) -> str:
+    """A `TASKS` key from a task name with or without its version suffix (`PickBar` -> `PickBar-v1` if that is
+    the registered version); unknown names list the valid ones."""
+    if name in TASKS:
+        return name
+    matches = [task for task in TASKS if task.rsplit("-v", 1)[0] == name.rsplit("-v", 1)[0]]
+    if len(matches) == 1 and "-v" not in name:
+        return matches[0]
+    raise BenchmarkError(f"unknown task {name!r}; valid tasks: {', '.join(TASKS)} (the version suffix may be left out)")
+
+
+def parse_methods(names: list[str]) -> list[str]:
+    unknown = [name for name in names if name not in METHODS]
+    if unknown:
+        raise BenchmarkError(f"unknown method(s) {', '.join(map(repr, unknown))}; valid methods: {', '.join(METHODS)}")
+    return list(dict.fromkeys(names))
+
+
+def versions() -> dict[str, str]:
+    """Versions of what a cell's numbers depend on."""
+    from importlib.metadata import PackageNotFoundError, version
+
+    found = {"python": platform.python_version()}
+    for package in ("lerobot", "lerobot_policy_scout", "torch", "mujoco", "gymnasium", "numpy"):
+        try:
+            found[package] = version(package)
+        except PackageNotFoundError:
+            found[package] = "absent"
+    return found
+
+
+def training_env_seeds(seed: int, num_episodes: int) -> set[int]:
+    """The env seeds `scout-generate --seed seed` resets its episodes with (`generate_episode`: episode i uses
+    `SeedSequence(seed, spawn_key=(i,)).spawn(2)[0].generate_state(1)[0]`; tests/test_benchmark.py checks that
+    this still matches the generator)."""
+    seeds = set()
+    for index in range(num_episodes):
+        env_sequence = np.random.SeedSequence(seed, spawn_key=(index,)).spawn(2)[0]
+        seeds.add(int(env_sequence.generate_state(1)[0]))
+    return seeds
+
+
+def evaluation_seeds(sizes: Sizes) -> list[int]:
+    """`eval_episodes` held-out env seeds, the same for every task and method, none of them a training seed."""
+    excluded = training_env_seeds(sizes.seed, sizes.dataset_episodes)
+    sequence = np.random.SeedSequence([sizes.seed, _EVALUATION_STREAM])
+    seeds: list[int] = []
+    drawn = 0
+    while len(seeds) < sizes.eval_episodes:
+        batch = sequence.generate_state(sizes.eval_episodes + drawn + 16)[drawn:]
+        drawn += len(batch)
+        seeds.extend(int(s) for s in batch if int(s) not in excluded and int(s) not in seeds)
+    return seeds[:sizes.eval_episodes]
+
+
+@dataclass
+class Protocol:
+    """What DIR/benchmark.json pins: a folder is only ever filled with one protocol."""
+
+    sizes: Sizes
+    ood: bool = False
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"sizes": dataclasses.asdict(self.sizes), "ood": self.ood, "max_attempts": MAX_ATTEMPTS}
+
+
+def open_benchmark_dir(out: Path, protocol: Protocol) -> None:
+    """Create DIR with its protocol, or check that an existing DIR was made with the same one."""
+    manifest = Path(out) / "benchmark.json"
+    wanted = protocol.to_dict()
+    if manifest.exists():
+        found = json.loads(manifest.read_text())
+        if found != wanted:
+            differences = [f"{key}: folder has {found.get('sizes', {}).get(key, found.get(key))!r}, "
+                           f"this run wants {value!r}"
+                           for key, value in {**wanted["sizes"], "ood": wanted["ood"],
+                                              "max_attempts": wanted["max_attempts"]}.items()
+                           if found.get("sizes", {}).get(key, found.get(key)) != value]
+            raise BenchmarkError(f"{out} was made with other settings ({'; '.join(differences)}); use a new --out "
+                                 "folder or the same settings, results are never mixed")
+        return
+    Path(out).mkdir(parents=True, exist_ok=True)
+    _write_json_atomic(manifest, wanted)
+
+
+def _write_json_atomic(path: Path, payload: dict[str, Any]) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(path.name + f".tmp{os.getpid()}")
+    tmp.write_text(json.dumps(payload, indent=1))
+    os.replace(tmp, path)
+
+
+def cell_path(out: Path, task: str, method: str) -> Path:
+    return Path(out) / "cells" / task / f"{method}.json"
+
+
+def read_cell(out: Path, task: str, method: str) -> dict[str, Any] | None:
+    path = cell_path(out, task, method)
+    return json.loads(path.read_text()) if path.exists() else None
+
+
+def cell_is_done(out: Path, task: str, method: str) -> bool:
+    cell = read_cell(out, task, method)
+    return cell is not None and cell.get("status") == "done"
+
+
+def cli_path(name: str) -> str:
+    """A console script of this environment (next to `sys.executable`), so subprocesses use the same install."""
+    candidate = Path(sys.executable).parent / name
+    return str(candidate) if candidate.exists() else (shutil.which(name) or name)
+
+
+def subprocess_env() -> dict[str, str]:
+    return {**os.environ, "HF_HUB_OFFLINE": "1", "MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl"),
+            "WANDB_MODE": os.environ.get("WANDB_MODE", "disabled")}
+
+
+def dataset_path(out: Path, task: str) -> Path:
+    return Path(out) / "datasets" / task
+
+
+def ensure_dataset(out: Path, task: str, sizes: Sizes) -> Path:
+    """Generate the task's training dataset with `scout-generate` unless it is already there (the generator only
+    moves a complete dataset into place, so an existing folder is complete)."""
+    root = dataset_path(out, task)
+    if (root / "meta" / "info.json").exists():
+        return root
+    if root.exists():
+        shutil.rmtree(root)
+    log = root.with_suffix(".log")
+    log.parent.mkdir(parents=True, exist_ok=True)
+    command = [cli_path("scout-generate"), "--task", task, "--root", str(root),
+               "--episodes", str(sizes.dataset_episodes), "--attempts", str(sizes.attempts_per_episode),
+               "--expert-fraction", str(sizes.expert_fraction), "--seed", str(sizes.seed),
+               "--num-points", str(sizes.num_points), "--workers", str(max(1, (os.cpu_count() or 1)))]
+    run_logged(command, log, what=f"dataset generation for {task}")
+    return root
+
+
+class CellFailed(RuntimeError):
+    """A stage of a cell failed (e.g. training crashed); carries the log's last lines for the report."""
+
+
+def run_logged(command: list[str], log: Path, what: str, on_line: Callable[[str], None] | None = None,
+               extra_env: dict[str, str] | None = None) -> None:
+    """Run a subprocess with its output in `log`, calling `on_line` with each new log line (live progress); an
+    interrupt terminates it; failure raises `CellFailed` with the last lines of the log."""
+    with log.open("w") as handle:
+        handle.write("$ " + " ".join(command) + "\n")
+        handle.flush()
+        process = subprocess.Popen(command, stdout=handle, stderr=subprocess.STDOUT,
+                                   env={**subprocess_env(), **(extra_env or {})})
+        try:
+            position = 0
+            while process.poll() is None:
+                time.sleep(0.5)
+                if on_line is not None:
+                    with log.open() as reader:
+                        reader.seek(position)
+                        text = reader.read()
+                        position = reader.tell()
+                    for line in text.splitlines():
+                        on_line(line)
+        except BaseException:
+            process.terminate()
+            try:
+                process.wait(timeout=30)
+            except subprocess.TimeoutExpired:
+                process.kill()
+            raise
+    if process.returncode != 0:
+        tail = "\n".join(log.read_text().splitlines()[-25:])
+        raise CellFailed(f"{what} failed (exit {process.returncode}); last lines of {log}:\n{tail}")
+
+
+def _policy_config_fields(policy_type: str) -> set[str]:
+    import lerobot_scout  # noqa: F401  (registers the plugin's policy types)
+    from lerobot.configs.policies import PreTrainedConfig
+
+    known = PreTrainedConfig.get_known_choices()
+    if policy_type not in known:
+        raise CellFailed(f"policy type {policy_type!r} is not registered (known plugin types: "
+                         f"{', '.join(sorted(t for t in known if t.startswith('scout')))})")
+    return {f.name for f in dataclasses.fields(PreTrainedConfig.get_choice_class(policy_type))}
+
+
+def training_command(out: Path, task: str, method: str, sizes: Sizes, train_dir: Path) -> list[str]:
+    """The stock `lerobot-train` command of a learned cell (options a policy type lacks are not passed)."""
+    policy_type = METHODS[method]
+    env_type = TASKS[task][1]
+    fields = _policy_config_fields(policy_type)
+    optional = {"preset": "cpu", "num_points": sizes.num_points, "history_length": sizes.history_length}
+    if env_type == DOOR_ENV_TYPE:
+        optional["outcome_type"] = "flow"
+    policy_args = [f"--policy.{key}={value}" for key, value in optional.items() if key in fields]
+    return [cli_path("lerobot-train"), f"--policy.type={policy_type}", *policy_args, "--policy.device=cpu",
+            "--policy.push_to_hub=false", f"--dataset.repo_id=local/{env_type}",
+            f"--dataset.root={dataset_path(out, task)}", f"--steps={sizes.train_steps}",
+            f"--save_freq={sizes.train_steps}", f"--log_freq={max(1, min(100, sizes.train_steps // 10))}",
+            f"--batch_size={sizes.batch_size}", f"--num_workers={max(1, min(2, os.cpu_count() or 1))}",
+            f"--seed={sizes.seed}", f"--output_dir={train_dir}"]
+
+
+def file_sha256(path: Path) -> str:
+    digest = hashlib.sha256()
+    with Path(path).open("rb") as handle:
+        for block in iter(lambda: handle.read(1 << 20), b""):
+            digest.update(block)
+    return digest.hexdigest()
+
+
+_BIG_NUMBER = re.compile(r"\bstep:(\d+(?:\.\d+)?)([KMBT]?)\b")
+_TRAINING_BAR = re.compile(r"Training:.*?\|\s*(\d+)/\d+ ")
+
+
+def parse_train_step(line: str) -> int | None:
+    """The step of a `lerobot-train` log line: its own progress bar (`Training: 50%|... | 3/6 [...]`, every step)
+    or a metrics line (`step:1K smpl:...`, every log_freq steps; LeRobot abbreviates big numbers)."""
+    bars = _TRAINING_BAR.findall(line)
+    if bars:
+        return int(bars[-1])
+    match = _BIG_NUMBER.search(line)
+    if match is None:
+        return None
+    scale = {"": 1, "K": 1e3, "M": 1e6, "B": 1e9, "T": 1e12}[match.group(2)]
+    return int(float(match.group(1)) * scale)
+
+
+def train_cell(out: Path, task: str, method: str, sizes: Sizes, progress: bool = True) -> Path:
+    """Train (or reuse) the checkpoint of a learned cell; returns its `pretrained_model` folder."""
+    train_dir = Path(out) / "train" / task / method
+    checkpoint = train_dir / "checkpoints" / "last" / "pretrained_model"
+    if (train_dir / TRAINED_MARKER).exists() and checkpoint.exists():
+        return checkpoint
+    if train_dir.exists():  # an interrupted training: start it again
+        shutil.rmtree(train_dir)
+    train_dir.parent.mkdir(parents=True, exist_ok=True)
+    command = training_command(out, task, method, sizes, train_dir)
+    bar = _bar(total=sizes.train_steps, desc=f"  train {task}/{method}", unit="step", enabled=progress)
+
+    def on_line(line: str) -> None:
+        step = parse_train_step(line)
+        if step is not None and bar is not None:
+            bar.update(max(0, step - bar.n))
+
+    try:
+        run_logged(command, train_dir.with_suffix(".log"), what=f"training {task}/{method}", on_line=on_line)
+    finally:
+        if bar is not None:
+            bar.close()
+    _write_json_atomic(train_dir / TRAINED_MARKER, {"command": command,
+                                                    "model_sha256": file_sha256(checkpoint / "model.safetensors")})
+    return checkpoint
+
+
+def _bar(total: int, desc: str, unit: str, enabled: bool):
+    if not enabled:
+        return None
+    from tqdm.auto import tqdm
+
+    return tqdm(total=total, desc=desc, unit=unit, leave=False, position=1, dynamic_ncols=True)
+
+
+def make_vector_env(task: str, sizes: Sizes, num_envs: int):
+    """The evaluation vector env through LeRobot's `make_env` (SyncVectorEnv, SAME_STEP autoreset)."""
+    from lerobot.envs.factory import make_env
+
+    from lerobot_scout.envs.lerobot_config import ENV_CONFIGS
+
+    env_type = TASKS[task][1]
+    env_config = ENV_CONFIGS[env_type](num_points=sizes.num_points)
+    return make_env(env_config, n_envs=num_envs, use_async_envs=False)[env_type][0]
+
+
+def make_agent(task: str, method: str, sizes: Sizes, checkpoint: Path | None,
+               config_overrides: dict[str, Any] | None = None):
+    from lerobot_scout.benchmark import agents
+
+    if method == "expert":
+        return agents.ExpertAgent()
+    if method == "random":
+        return agents.RandomAgent(seed=sizes.seed)
+    if method == "oracle":
+        return agents.OracleAgent(task, sizes.num_points, grid_size=sizes.oracle_grid_size)
+    return agents.load_policy_agent(checkpoint, METHODS[method], sizes.num_points, config_overrides)
+
+
+def evaluate(task: str, method: str, sizes: Sizes, seeds: list[int], checkpoint: Path | None = None,
+             config_overrides: dict[str, Any] | None = None, progress: bool = True) -> dict[str, Any]:
+    """Evaluate one method on the given seeds with exact counting; per-episode results."""
+    num_envs = max(1, min(sizes.eval_batch_size, len(seeds)))
+    env = make_vector_env(task, sizes, num_envs)
+    agent = make_agent(task, method, sizes, checkpoint, config_overrides)
+    bar = _bar(total=len(seeds), desc=f"  eval {task}/{method}", unit="ep", enabled=progress)
+    start = time.perf_counter()
+    try:
+        records = rollout_attempts(env, agent, seeds, on_episode=(lambda _: bar.update(1)) if bar else None)
+    finally:
+        if bar is not None:
+            bar.close()
+        env.close()
+        if hasattr(agent, "close"):
+            agent.close()
+    attempts, successes = count_episodes(records, MAX_ATTEMPTS)
+    result = {"seeds": [r.seed for r in records], "attempts": attempts.tolist(), "successes": successes.tolist(),
+              "hidden_params": [r.hidden_param for r in records], "eval_seconds": time.perf_counter() - start}
+    if hasattr(agent, "seconds_per_attempt"):
+        result["agent_seconds_per_attempt"] = agent.seconds_per_attempt
+    return result
+
+
+def run_cell(out: str | Path, task: str, method: str, sizes: Sizes, progress: bool = True,
+             checkpoint: str | Path | None = None) -> dict[str, Any]:
+    """Run one cell to its file (done or failed) and return the cell; skipped (read back) if already done.
+
+    `checkpoint`: evaluate this existing `pretrained_model` folder instead of training (it must be of the cell's
+    policy type and point count). A stage failure (a training crash, a refused checkpoint) is written as a failed
+    cell with its message; an interrupt writes nothing (the cell reruns next time)."""
+    out = Path(out)
+    existing = read_cell(out, task, method)
+    if existing is not None and existing.get("status") == "done":
+        return existing
+    start = time.perf_counter()
+    cell: dict[str, Any] = {"format": CELL_FORMAT, "task": task, "method": method, "policy_type": METHODS[method],
+                            "sizes": dataclasses.asdict(sizes), "max_attempts": MAX_ATTEMPTS, "versions": versions(),
+                            "host": platform.node(), "pid": os.getpid()}  # where it ran (local process, SLURM node)
+    seeds = evaluation_seeds(sizes)
+    try:
+        if checkpoint is not None:
+            if METHODS[method] is None:
+                raise BenchmarkError(f"{method} is a reference agent; it takes no checkpoint")
+            checkpoint = Path(checkpoint)
+            check_checkpoint(checkpoint, METHODS[method], sizes.num_points)
+            cell["checkpoint"] = str(checkpoint.resolve())
+        elif METHODS[method] is not None:
+            ensure_dataset(out, task, sizes)
+            checkpoint = train_cell(out, task, method, sizes, progress)
+            cell["checkpoint"] = str(checkpoint.relative_to(out))
+        if checkpoint is not None:
+            cell["checkpoint_sha256"] = file_sha256(checkpoint / "model.safetensors")
+        variants = {}
+        if method == "scout" and TASKS[task][1] == DOOR_ENV_TYPE:
+            main_steps = DOOR_ADAPTATION_STEPS[-1]
+            for steps in DOOR_ADAPTATION_STEPS[:-1]:
+                variants[f"adaptation_steps_{steps}"] = evaluate(task, method, sizes, seeds, checkpoint,
+                                                                 {"eval_inner_steps": steps}, progress)
+            cell.update(evaluate(task, method, sizes, seeds, checkpoint, {"eval_inner_steps": main_steps}, progress))
+            cell["adaptation_steps"] = main_steps
+            cell["variants"] = variants
+        else:
+            cell.update(evaluate(task, method, sizes, seeds, checkpoint, None, progress))
+        cell["status"] = "done"
+    except (CellFailed, BenchmarkError, CheckpointMismatch) as error:
+        cell["status"] = "failed"
+        cell["error"] = str(error)
+    cell["wall_seconds"] = time.perf_counter() - start
+    _write_json_atomic(cell_path(out, task, method), cell)
+    return cell

@@ -1,0 +1,8 @@
+"""Pre/post-processing pipelines for `scout_pearl`: the plugin's shared contract pipelines (`policies/processors.py`),
+under the name LeRobot's factory derives from the registered type."""
+
+from __future__ import annotations
+
+from lerobot_scout.policies.processors import make_contract_pre_post_processors
+
+make_scout_pearl_pre_post_processors = make_contract_pre_post_processors
