@@ -28,7 +28,6 @@ HINGED, SLIDING = 0, 1
 class OpenBoxEnv(FingerPushEnv):
     """Open a box lid whose mechanism (hinge or rail) is hidden (see the module docstring)."""
 
-    metadata = {"render_modes": ["rgb_array"], "render_fps": 4}
     cloud_hidden_geom_groups = (2,)  # the hand (group 2) never occludes the box in the point cloud
     mode_names = ("hinged", "sliding")
     hand_start_m = (-0.14, 0.014, 0.084)  # under the tab, next to its flange (the `hand` body in the XML)

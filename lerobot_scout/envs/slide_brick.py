@@ -34,7 +34,6 @@ GRAVITY_M_S2 = 9.81
 class SlideBrickEnv(AttemptEnv):
     """Slide a brick of hidden friction into a fixed target zone (see the module docstring)."""
 
-    metadata = {"render_modes": ["rgb_array"], "render_fps": 4}
     cloud_hidden_geom_groups = (2,)  # the hand (group 2) never occludes the brick in the point cloud
     cloud_width_px, cloud_height_px = 400, 300  # the brick shows >= 1265 pixels anywhere on its course
 

@@ -27,7 +27,6 @@ COUNTERCLOCKWISE, CLOCKWISE = 0, 1
 class TurnFaucetEnv(FingerPushEnv):
     """Turn a faucet lever whose direction is hidden (see the module docstring)."""
 
-    metadata = {"render_modes": ["rgb_array"], "render_fps": 4}
     cloud_hidden_geom_groups = (2,)  # the hand (group 2) never occludes the handle in the point cloud
     mode_names = ("counterclockwise", "clockwise")
     hand_start_m = (-0.1, 0.0, 0.169)  # in the lever's slot, 10 cm from the pivot (the `hand` body in the XML)
