@@ -204,3 +204,30 @@ def test_readme_table_is_rendered_from_results(tmp_path: Path, capsys) -> None:
     assert printed.strip() == readme_table(results)
     assert "| SCOUT | **2.00** +- 0.10 | **1.00** |" in printed
     assert "| Raw GMM | 3.00 +- 0.20 | 1.50 |" in printed
+
+
+def test_a_policy_samples_the_same_actions_on_the_same_seeds(tmp_path: Path) -> None:
+    """Evaluations are reproducible: the agent seeds torch's RNG (a policy samples its mixture with it) from the
+    batch's env seeds, whatever ran before; other seeds give other samples."""
+    import torch
+
+    from test_lerobot_eval import NUM_POINTS, trivial_checkpoint
+
+    task = task_named("TurnFaucet")
+    sizes = Sizes(num_points=NUM_POINTS, eval_episodes=2, eval_batch_size=2)
+    from lerobot_scout.envs.lerobot_config import ENV_CONFIGS
+
+    checkpoint = trivial_checkpoint(tmp_path / "policy", ENV_CONFIGS[TASKS[task][1]].action_dim)
+    agent = harness.make_agent(task, "scout", sizes, checkpoint)
+    env = harness.make_vector_env(task, sizes, num_envs=2)
+    try:
+        observation, info = env.reset(seed=[11, 12])
+        actions = []
+        for seeds in ([11, 12], [11, 12], [13, 14]):
+            torch.rand(7)  # whatever else used the global RNG in between
+            agent.reset(env, seeds, observation, info)
+            actions.append(agent.act(observation))
+    finally:
+        env.close()
+    np.testing.assert_array_equal(actions[0], actions[1])
+    assert not np.array_equal(actions[0], actions[2])

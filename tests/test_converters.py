@@ -191,7 +191,9 @@ def test_generation_is_reproducible_for_any_worker_count(generated):
     one, two = (frames(generated[w], "local/scout_pick_bar") for w in (1, 2))
     for key in one:
         np.testing.assert_array_equal(one[key], two[key], err_msg=key)
-    assert one["observation.environment_state"].shape == (GEN_EPISODES * GEN_ATTEMPTS, 2, GEN_POINTS, 3)
+    frames_written = one["observation.environment_state"].shape[0]  # episodes end at their first success
+    assert 2 * GEN_EPISODES <= frames_written <= GEN_EPISODES * GEN_ATTEMPTS
+    assert one["observation.environment_state"].shape[1:] == (2, GEN_POINTS, 3)
 
 
 def test_generated_frames_follow_the_contract(generated):
@@ -218,15 +220,20 @@ def test_generated_dataset_gives_attempt_histories_with_pad_masks(generated):
     deltas = [-k / DEFAULT_FPS for k in range(history, -1, -1)]
     dataset = LeRobotDataset("local/scout_pick_bar", root=generated[2], delta_timestamps={
         "observation.environment_state": deltas, "observation.state": deltas})
-    start, last = dataset[GEN_ATTEMPTS], dataset[2 * GEN_ATTEMPTS - 1]  # first and last frame of episode 1
+    plain = LeRobotDataset("local/scout_pick_bar", root=generated[2])
+    episode_index = np.asarray(plain.hf_dataset["episode_index"])
+    lengths = np.bincount(episode_index)
+    episode = int(np.argmax(lengths >= history + 1))  # an episode long enough for a full window
+    assert lengths[episode] >= history + 1, f"no generated episode has {history + 1} frames: {lengths}"
+    first = int(np.flatnonzero(episode_index == episode)[0])
+    start, full = dataset[first], dataset[first + history]  # the episode's first frame and its first full window
     assert start["observation.environment_state"].shape == (history + 1, 2, GEN_POINTS, 3)
     assert start["observation.environment_state_is_pad"].tolist() == [True, True, False]
     assert start["observation.state_is_pad"].tolist() == [True, True, False]
-    assert last["observation.state_is_pad"].tolist() == [False, False, False]
-    plain = LeRobotDataset("local/scout_pick_bar", root=generated[2])
+    assert full["observation.state_is_pad"].tolist() == [False, False, False]
     for k in range(history + 1):  # the window holds frames t-2..t of the same episode
-        np.testing.assert_array_equal(last["observation.environment_state"][k].numpy(),
-                                      plain[GEN_ATTEMPTS + k]["observation.environment_state"].numpy())
+        np.testing.assert_array_equal(full["observation.environment_state"][k].numpy(),
+                                      plain[first + k]["observation.environment_state"].numpy())
 
 
 def test_dead_worker_aborts_generation_and_leaves_no_dataset(tmp_path, monkeypatch):

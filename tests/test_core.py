@@ -1,4 +1,4 @@
-"""The pure-torch core: shapes, zero-init FiLM, the GMM likelihood, and gradients through the inner loop."""
+"""The pure-torch core: shapes, what starts at zero, the GMM likelihood, and gradients through the inner loop."""
 
 from __future__ import annotations
 
@@ -17,6 +17,7 @@ from conftest import SMALL_POINTS, small_config
 def make_model(seed: int = 0, **overrides) -> ScoutModel:
     torch.manual_seed(seed)
     cfg = small_config(**overrides)
+    cfg.resolve_dataset_defaults(None)  # what the policy does with no dataset: K = 4, cloud unless given
     return ScoutModel(cfg, action_dim=cfg.action_dim)
 
 
@@ -65,18 +66,31 @@ def test_shapes(action_dim: int, outcome_type: str, num_groups: int) -> None:
     assert (model.flow_decoder is not None) == (outcome_type == "flow")
 
 
-def test_film_zero_init_makes_gmm_independent_of_belief() -> None:
+def test_policy_sees_the_belief_at_initialisation() -> None:
+    """Only the residual projections q -> (dw, dmu) start at zero (Appendix A.2): FiLM and the q part of the
+    heads do not, so the GMM depends on q from the first step. With every q path zeroed the outer loss gave
+    exactly zero gradient to E, f and q0 and the belief never started to matter (issue 13, point 2)."""
     model = make_model()
+    for layer in (model.policy.delta_weight, model.policy.delta_mean):
+        assert torch.count_nonzero(layer.weight) == 0 and torch.count_nonzero(layer.bias) == 0
     scene = model.encode_scene(torch.rand(2, SMALL_POINTS, 3))
     a = model.policy(torch.zeros(2, model.hp.belief_dim), scene)
     b = model.policy(torch.randn(2, model.hp.belief_dim) * 5.0, scene)
-    assert torch.equal(a.log_weights, b.log_weights)
-    assert torch.equal(a.means, b.means)
-    # ...while the dynamics model does depend on q from the start (otherwise the inner loop has no gradient).
+    assert not torch.allclose(a.log_weights, b.log_weights)
+    assert not torch.allclose(a.means, b.means)
     history = random_history(model)
     za = model.dynamics(torch.zeros(3, model.hp.belief_dim), history.prepared)
     zb = model.dynamics(torch.ones(3, model.hp.belief_dim), history.prepared)
     assert not torch.allclose(za, zb)
+
+
+def test_outer_loss_reaches_encoder_dynamics_and_q0_at_initialisation() -> None:
+    """At init, without the auxiliary dynamics term, the meta-gradient is non-zero for E, f and q0."""
+    model = make_model(dynamics_loss_weight=0.0)
+    grads = meta_gradients(model, first_order=False)
+    for prefix in ("outcome_encoder.", "dynamics.", "initial_belief"):
+        norm = sum(float(g.norm()) for n, g in grads.items() if n.startswith(prefix) and g is not None)
+        assert norm > 0, f"no outer gradient reaches {prefix} at initialisation"
 
 
 def test_gmm_nll_matches_closed_form_reference() -> None:
@@ -182,3 +196,21 @@ def test_double_backward_attention_gives_fused_attention_a_second_derivative() -
         second_derivative_through_attention(blocks, tokens, belief)
     missing = [n for n, p in blocks.named_parameters() if p.grad is None or torch.count_nonzero(p.grad) == 0]
     assert not missing, missing
+
+
+def test_door_flow_tokens_carry_the_flow_alone() -> None:
+    """The first encoder block's values are the flow embedding alone (Appendix A.3): moving the points while
+    keeping the same groups and flows leaves the flow tokens unchanged; the position tokens do change."""
+    model = make_model(action_dim=6, outcome_type="flow", reconstruction_weight=1.0)
+    encoder = model.outcome_encoder
+    points = torch.rand(1, SMALL_POINTS, 3)
+    flow = 0.01 * torch.randn(1, SMALL_POINTS, 3)
+    _, groups = encoder.position_tokenizer(points)
+    shifted = points + torch.tensor([0.2, -0.1, 0.05])
+    shifted_groups = type(groups)(groups.centers + torch.tensor([0.2, -0.1, 0.05]), groups.neighbour_index)
+    flow_tokens, _ = encoder.flow_tokenizer(points, features=flow, groups=groups)
+    moved_tokens, _ = encoder.flow_tokenizer(shifted, features=flow, groups=shifted_groups)
+    assert torch.allclose(flow_tokens, moved_tokens, atol=1e-6)
+    position_tokens, _ = encoder.position_tokenizer(points, groups=groups)
+    moved_position_tokens, _ = encoder.position_tokenizer(shifted, groups=shifted_groups)
+    assert not torch.allclose(position_tokens, moved_position_tokens)

@@ -388,6 +388,7 @@ def test_config_table_defaults_match_the_code() -> None:
 
 
 def test_presets_table_matches_the_code() -> None:
+    from lerobot_scout.policies.base_config import MIN_GROUP_SIZE
     from lerobot_scout.policies.scout.configuration_scout import PRESETS, ScoutConfig
 
     rows = markdown_table(section("Use it from LeRobot"), "preset")
@@ -397,8 +398,9 @@ def test_presets_table_matches_the_code() -> None:
         name = re.search(r"`(\w+)`", row["preset"]).group(1)
         sizes = {k: v for k, v in PRESETS[name].items() if k in scout_fields}  # a config fills only its fields
         assert ("(default)" in row["preset"]) == (name == ScoutConfig.preset), f"preset {name}: '(default)' is wrong"
-        tokens = "one per point" if sizes["num_groups"] == 0 else \
-            f"{sizes['num_groups']} groups of {sizes['group_size']} points"
+        groups = sizes["num_groups"]
+        tokens = "one per point" if groups == 0 else f"{groups} groups of {sizes['group_size']} points" \
+            if "group_size" in sizes else f"{groups} groups of max({MIN_GROUP_SIZE}, 2N/{groups}) points"
         assert row["tokens"] == tokens, f"preset {name}: README says tokens '{row['tokens']}', the code '{tokens}'"
         for column, cell in row.items():
             if column in sizes:
@@ -434,7 +436,7 @@ def test_diagnostics_table_matches_the_training_logs() -> None:
 
     from conftest import small_config, synthetic_batch
 
-    config = small_config()
+    config = small_config(dynamics_loss_weight=1.0)  # with the optional auxiliary term, which logs `dynamics`
     _, logs = ScoutPolicy(config).forward(synthetic_batch(2, config.history_length))
     found = re.search(r"<!-- diagnostics:start -->\n(.*?)\n<!-- diagnostics:end -->", README, flags=re.S)
     assert found, "README lost its diagnostics markers"
@@ -508,3 +510,26 @@ def test_outputs_table_names_what_the_main_job_writes() -> None:
     assert len(names) >= 4
     for name in names:
         assert f'"{name}"' in source, f"README lists {name} as a main-job output; examples/main_job.py never names it"
+
+
+def generated_block(marker: str) -> str:
+    match = re.search(rf"<!-- {marker}:start -->\n(.*?)\n<!-- {marker}:end -->", README, flags=re.S)
+    assert match, f"README has no <!-- {marker}:start/end --> block"
+    return match.group(1).strip()
+
+
+def test_main_job_table_is_generated_from_the_committed_results() -> None:
+    """Figures are never typed: the README's main-job table is the job's own rendering of its results.json."""
+    result = subprocess.run([sys.executable, str(ROOT / "examples" / "main_job.py"), "--readme-table",
+                             str(ROOT / "benchmarks" / "results" / "main_job")], capture_output=True, text=True)
+    assert result.returncode == 0, result.stderr
+    assert generated_block("main-job") == result.stdout.strip()
+
+
+def test_benchmark_table_is_generated_from_the_committed_cells() -> None:
+    named = re.search(r"scout-benchmark --readme-table (\S+)`", README)
+    assert named, "README does not say which folder its benchmark table comes from"
+    result = subprocess.run([sys.executable, "-m", "lerobot_scout.benchmark.cli", "--readme-table",
+                             str(ROOT / named.group(1))], capture_output=True, text=True)
+    assert result.returncode == 0, result.stderr
+    assert generated_block("benchmark") == result.stdout.strip()

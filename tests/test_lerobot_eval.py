@@ -53,3 +53,33 @@ def test_lerobot_eval_runs_task(env_type: str, tmp_path: Path) -> None:
             assert sum_reward == -max_attempts  # a failed episode ran out of attempts, all failures
     assert overall["pc_success"] == 100.0 * sum(metrics["successes"]) / 2
     assert len(list((out / "videos").rglob("*.mp4"))) >= 1
+
+
+CHECKPOINTS = Path(__file__).resolve().parents[1] / "checkpoints"
+SHIPPED = sorted(p for p in CHECKPOINTS.iterdir() if (p / "config.json").exists()) if CHECKPOINTS.exists() else []
+MAX_CHECKPOINT_BYTES = 5 * 1024 * 1024
+
+
+def shipped_env_type(checkpoint: Path) -> str:
+    """`checkpoints/<task>/` is named after its env type without the `scout_` prefix (pick_bar: scout_pick_bar)."""
+    return f"scout_{checkpoint.name}"
+
+
+def test_checkpoints_are_shipped() -> None:
+    assert SHIPPED, f"no trained checkpoint under {CHECKPOINTS}"
+
+
+@pytest.mark.parametrize("checkpoint", SHIPPED, ids=lambda p: p.name)
+def test_shipped_checkpoint_runs_in_stock_lerobot_eval(checkpoint: Path, tmp_path: Path) -> None:
+    """On a fresh clone, `lerobot-eval --policy.path=checkpoints/<task>` works without training."""
+    size = sum(f.stat().st_size for f in checkpoint.iterdir())
+    assert size <= MAX_CHECKPOINT_BYTES, f"{checkpoint} is {size / 2**20:.1f} MB, over 5 MB"
+    env_type = shipped_env_type(checkpoint)
+    assert env_type in ENV_CONFIGS, f"{checkpoint.name} names no task (expected one of {sorted(ENV_CONFIGS)})"
+    policy = ScoutPolicy.from_pretrained(checkpoint)  # strict: every weight present and used
+    assert policy.config.action_dim == ENV_CONFIGS[env_type].action_dim
+    out = tmp_path / "eval"
+    run_cli("lerobot-eval", f"--policy.path={checkpoint}", f"--env.type={env_type}",
+            f"--env.num_points={policy.config.num_points}", "--eval.n_episodes=2", "--eval.batch_size=2",
+            "--policy.device=cpu", f"--output_dir={out}", cwd=tmp_path)
+    assert json.loads((out / "eval_info.json").read_text())["overall"]["n_episodes"] == 2

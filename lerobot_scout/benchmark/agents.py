@@ -69,7 +69,12 @@ class PolicyAgent:
         self.policy, self.preprocessor, self.postprocessor = policy, preprocessor, postprocessor
 
     def reset(self, env: gym.vector.VectorEnv, seeds: list[int], observation: dict, info: dict) -> None:
+        """A new batch of episodes; torch's global RNG (which a policy samples its mixture with) is seeded from
+        the batch's env seeds, so the same seeds give the same actions in every run."""
+        import torch
+
         self._env = env
+        torch.manual_seed(int(np.random.SeedSequence([int(s) for s in seeds]).generate_state(1)[0]))
         self.policy.reset()
 
     def act(self, observation: dict) -> np.ndarray:

@@ -34,6 +34,7 @@ import numpy as np
 
 from lerobot_scout.benchmark.agents import CheckpointMismatch, check_checkpoint
 from lerobot_scout.benchmark.counting import count_episodes, rollout_attempts
+from lerobot_scout.converters.generate import DEFAULT_EXPERT_FRACTION, DEFAULT_NEAR_MISS_FRACTION
 from lerobot_scout.envs import MAX_ATTEMPTS, TASKS
 
 # Method name -> registered LeRobot policy type (None: a reference agent, not learned).
@@ -64,11 +65,12 @@ class Sizes:
 
     dataset_episodes: int = 600
     attempts_per_episode: int = 10
-    expert_fraction: float = 0.3
+    expert_fraction: float = DEFAULT_EXPERT_FRACTION
+    near_miss_fraction: float = DEFAULT_NEAR_MISS_FRACTION
     num_points: int = 256
     train_steps: int = 1000
     batch_size: int = 16
-    history_length: int = 4
+    history_length: int = 9  # every attempt before the query (episodes are at most 10 attempts long)
     eval_episodes: int = 400
     eval_batch_size: int = 50
     oracle_grid_size: int = 33
@@ -212,7 +214,8 @@ def ensure_dataset(out: Path, task: str, sizes: Sizes) -> Path:
     log.parent.mkdir(parents=True, exist_ok=True)
     command = [cli_path("scout-generate"), "--task", task, "--root", str(root),
                "--episodes", str(sizes.dataset_episodes), "--attempts", str(sizes.attempts_per_episode),
-               "--expert-fraction", str(sizes.expert_fraction), "--seed", str(sizes.seed),
+               "--expert-fraction", str(sizes.expert_fraction), "--near-miss-fraction", str(sizes.near_miss_fraction),
+               "--seed", str(sizes.seed),
                "--num-points", str(sizes.num_points), "--workers", str(max(1, (os.cpu_count() or 1)))]
     run_logged(command, log, what=f"dataset generation for {task}")
     return root
@@ -270,9 +273,9 @@ def training_command(out: Path, task: str, method: str, sizes: Sizes, train_dir:
     policy_type = METHODS[method]
     env_type = TASKS[task][1]
     fields = _policy_config_fields(policy_type)
+    # outcome_type, num_components and the door's reconstruction weight come from the dataset (its
+    # meta/info.json records the outcome kind and the task), as for any `lerobot-train` user.
     optional = {"preset": "cpu", "num_points": sizes.num_points, "history_length": sizes.history_length}
-    if env_type == DOOR_ENV_TYPE:
-        optional["outcome_type"] = "flow"
     policy_args = [f"--policy.{key}={value}" for key, value in optional.items() if key in fields]
     return [cli_path("lerobot-train"), f"--policy.type={policy_type}", *policy_args, "--policy.device=cpu",
             "--policy.push_to_hub=false", f"--dataset.repo_id=local/{env_type}",

@@ -2,12 +2,18 @@
 
 Every episode is one task instance (one hidden value) and `attempts_per_episode` frames. At each frame the
 generator records the observation, labels it with the privileged `expert_action()` for the current scene
-(the training target, docs/interaction_contract.md), then executes either that expert action (probability
-`expert_fraction`) or an informative failure (mostly a random point on the observed object, else uniform in the
-action space; see `random_failure_action`) whose position
-part is at least `MIN_FAILURE_DISTANCE_M` from the expert's, so histories contain the mispredicted attempts
-the policy must learn to adapt from (paper, "Offline Data Generation"). Episodes keep all their frames after a
-success, so every episode has the same length.
+(the training target, docs/interaction_contract.md), then executes the expert action (probability
+`expert_fraction`), a near miss (probability `near_miss_fraction` of the rest: the expert's position moved by
+`NEAR_MISS_STD_M` Gaussian noise, see `near_miss_action`) or an informative failure (mostly a random point on the
+observed object, else uniform in the action space, at least `MIN_FAILURE_DISTANCE_M` from the expert; see
+`random_failure_action`), so histories contain the mispredicted attempts the policy must learn to adapt from
+(paper, "Offline Data Generation"), including the 2-5 cm misses that decide an episode's last attempts at test
+time. The first frame always executes an informative failure.
+
+An episode ends at its first success after the first frame (`stop_at_success`, the default), as a test-time
+episode does: every training history then holds failures only, as at test time (with fixed-length episodes
+about 60 % of training queries had a success in their history). Episodes are therefore 2 to
+`attempts_per_episode` frames long. `stop_at_success=False` keeps every frame (fixed length).
 
 Reproducible: episode i draws its env seed and its action choices from `SeedSequence(seed, spawn_key=(i,))`,
 so the dataset is identical for any worker count. Episodes are simulated in worker processes and written in
@@ -43,13 +49,18 @@ import numpy as np
 from lerobot_scout.converters.cli import OneLineArgumentParser, run_cli
 from lerobot_scout.converters.lerobot_writer import DEFAULT_FPS, check_new_root, write_dataset
 from lerobot_scout.converters.rollout_format import MAX_ATTEMPTS, MAX_POINTS, Episode, InputError
-from lerobot_scout.envs import NAMESPACE, TASKS
+from lerobot_scout.envs import NAMESPACE, TASKS, task_outcome_type
 from lerobot_scout.hub import check_hub_dataset_id, push_dataset
 
 # A random attempt whose position is closer than this to the expert's is redrawn: it would often succeed by
 # chance and tell the model little about the hidden value (HAVE avoids +-0.1 of the CoM for the same reason).
 MIN_FAILURE_DISTANCE_M = 0.05
+# A near miss: the expert's position plus this Gaussian noise per axis (a policy's late attempts in an episode
+# land a few centimetres off; Pick Bar's success window is about +-1.8 cm).
+NEAR_MISS_STD_M = 0.03
 ON_OBJECT_FRACTION = 0.75
+DEFAULT_EXPERT_FRACTION = 0.1
+DEFAULT_NEAR_MISS_FRACTION = 0.3
 ON_OBJECT_JITTER_M = 0.01
 _MAX_REJECTIONS = 10_000
 # Fault injection for the tests: a worker process dies (os._exit) when it reaches this episode index.
@@ -88,8 +99,17 @@ def random_failure_action(rng: np.random.Generator, low: np.ndarray, high: np.nd
     raise RuntimeError(f"no action at least {MIN_FAILURE_DISTANCE_M} m from the expert in {_MAX_REJECTIONS} draws")
 
 
+def near_miss_action(rng: np.random.Generator, low: np.ndarray, high: np.ndarray, expert: np.ndarray) -> np.ndarray:
+    """The expert action with `NEAR_MISS_STD_M` Gaussian noise on its position (its direction kept), clipped to
+    the action box. It may succeed; the episode then ends there (`stop_at_success`)."""
+    action = expert.astype(np.float64).copy()
+    action[:3] += rng.normal(0.0, NEAR_MISS_STD_M, size=3)
+    return np.clip(action, low, high).astype(np.float32)
+
+
 def generate_episode(index: int, task: str, seed: int, attempts: int, expert_fraction: float, num_points: int,
-                     point_noise_std_m: float | None) -> Episode:
+                     point_noise_std_m: float | None, near_miss_fraction: float = 0.0,
+                     stop_at_success: bool = False) -> Episode:
     """Episode `index` of the dataset seeded by `seed` (depends on nothing else, e.g. not on the worker)."""
     env_sequence, action_sequence = np.random.SeedSequence(seed, spawn_key=(index,)).spawn(2)
     rng = np.random.default_rng(action_sequence)
@@ -102,20 +122,28 @@ def generate_episode(index: int, task: str, seed: int, attempts: int, expert_fra
     reward = np.empty(attempts, np.float32)
     success = np.empty(attempts, bool)
     hidden_param = np.empty(attempts, np.float32)
+    low, high = env.action_space.low, env.action_space.high
+    length = attempts
     for t in range(attempts):
         environment_state[t] = observation["environment_state"]
         state[t] = observation["agent_pos"]
         action[t] = env.expert_action()
-        if rng.random() < expert_fraction:
+        use_expert, use_near_miss = rng.random() < expert_fraction, rng.random() < near_miss_fraction
+        if t > 0 and use_expert:
             executed = action[t]
+        elif t > 0 and use_near_miss:
+            executed = near_miss_action(rng, low, high, action[t])
         else:
-            executed = random_failure_action(rng, env.action_space.low, env.action_space.high, action[t],
-                                             observation["environment_state"][0])
+            executed = random_failure_action(rng, low, high, action[t], observation["environment_state"][0])
         observation, reward[t], _, _, info = env.step(executed)
         success[t] = info["is_success"]
         hidden_param[t] = info["privileged"]["hidden_param"]  # this step's episode (no autoreset here)
-    return Episode(environment_state=environment_state, state=state, action=action, reward=reward,
-                   success=success, hidden_param=hidden_param, task=f"{NAMESPACE}/{task}")
+        if stop_at_success and t > 0 and success[t]:
+            length = t + 1
+            break
+    return Episode(environment_state=environment_state[:length], state=state[:length], action=action[:length],
+                   reward=reward[:length], success=success[:length], hidden_param=hidden_param[:length],
+                   task=f"{NAMESPACE}/{task}")
 
 
 _PR_SET_PDEATHSIG = 1  # linux/prctl.h
@@ -197,10 +225,13 @@ def _check_int(name: str, value: object, low: int, high: int | None = None, why:
 
 
 def generate_dataset(task: str, root: Path, num_episodes: int, attempts_per_episode: int = 10,
-                     expert_fraction: float = 0.3, seed: int = 0, num_points: int = 1200, workers: int | None = None,
-                     repo_id: str | None = None, point_noise_std_m: float | None = None, progress: bool = True) -> Path:
+                     expert_fraction: float = DEFAULT_EXPERT_FRACTION, seed: int = 0, num_points: int = 1200,
+                     workers: int | None = None, repo_id: str | None = None, point_noise_std_m: float | None = None,
+                     progress: bool = True, near_miss_fraction: float = DEFAULT_NEAR_MISS_FRACTION,
+                     stop_at_success: bool = True) -> Path:
     """Simulate `num_episodes` episodes of `task` (a `TASKS` key such as "PickBar-v1") and write them as a
-    LeRobotDataset at `root` (which must not exist); returns `root`. `workers=1` runs in this process."""
+    LeRobotDataset at `root` (which must not exist); returns `root`. `workers=1` runs in this process.
+    `attempts_per_episode` is the longest episode (with `stop_at_success`, episodes end at their first success)."""
     if task not in TASKS:
         raise InputError(f"unknown task {task!r}; choose one of {sorted(TASKS)}")
     _check_int("num_episodes", num_episodes, 1)
@@ -208,8 +239,9 @@ def generate_dataset(task: str, root: Path, num_episodes: int, attempts_per_epis
                "an attempt history needs two frames")
     _check_int("num_points", num_points, 1, MAX_POINTS)
     _check_int("seed", seed, 0)
-    if not 0.0 <= expert_fraction <= 1.0:  # also refuses NaN
-        raise InputError(f"expert_fraction must be a probability in [0, 1], got {expert_fraction}")
+    for name, value in (("expert_fraction", expert_fraction), ("near_miss_fraction", near_miss_fraction)):
+        if not 0.0 <= value <= 1.0:  # also refuses NaN
+            raise InputError(f"{name} must be a probability in [0, 1], got {value}")
     if point_noise_std_m is not None and not 0.0 <= point_noise_std_m < math.inf:
         raise InputError(f"point_noise_std_m must be a finite standard deviation >= 0 (metres), "
                          f"got {point_noise_std_m}")
@@ -217,12 +249,14 @@ def generate_dataset(task: str, root: Path, num_episodes: int, attempts_per_epis
     workers = (os.cpu_count() or 1) if workers is None else workers
     _check_int("workers", workers, 1)
     repo_id = repo_id or f"local/{TASKS[task][1]}"  # the LeRobot env type, as the main job and the benchmark use
-    args = (task, seed, attempts_per_episode, expert_fraction, num_points, point_noise_std_m)
+    args = (task, seed, attempts_per_episode, expert_fraction, num_points, point_noise_std_m, near_miss_fraction,
+            stop_at_success)
 
     def write(episodes: Iterator[Episode]) -> Path:
         first = next(episodes)  # the dataset's features need A, which the first episode tells
         return write_dataset(itertools.chain([first], episodes), root, repo_id, num_points, first.action.shape[1],
-                             fps=DEFAULT_FPS, total=num_episodes, progress=progress, env_id=f"{NAMESPACE}/{task}")
+                             fps=DEFAULT_FPS, total=num_episodes, progress=progress, env_id=f"{NAMESPACE}/{task}",
+                             outcome_type=task_outcome_type(task))
 
     if workers == 1:
         return write(generate_episode(index, *args) for index in range(num_episodes))
@@ -249,8 +283,16 @@ def main() -> None:
     parser.add_argument("--task", required=True, choices=sorted(TASKS), help="gym id suffix, e.g. PickBar-v1")
     parser.add_argument("--root", required=True, type=Path, help="output dataset folder (must not exist)")
     parser.add_argument("--episodes", type=int, default=200)
-    parser.add_argument("--attempts", type=int, default=10, help="frames (attempts) per episode")
-    parser.add_argument("--expert-fraction", type=float, default=0.3, help="probability an attempt is the expert's")
+    parser.add_argument("--attempts", type=int, default=10,
+                        help="frames (attempts) per episode, at most (episodes end at their first success)")
+    parser.add_argument("--expert-fraction", type=float, default=DEFAULT_EXPERT_FRACTION,
+                        help="probability an attempt after the first is the expert's")
+    parser.add_argument("--near-miss-fraction", type=float, default=DEFAULT_NEAR_MISS_FRACTION,
+                        help=f"probability a non-expert attempt after the first is a near miss (expert + "
+                             f"{NEAR_MISS_STD_M} m noise)")
+    parser.add_argument("--keep-frames-after-success", action="store_true",
+                        help="fixed-length episodes: keep attempting after a success (default: an episode ends "
+                             "at its first success, as at test time)")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--num-points", type=int, default=1200)
     parser.add_argument("--point-noise-std-m", type=float, default=None,
@@ -269,8 +311,10 @@ def main() -> None:
 
     def body() -> None:
         root = generate_dataset(args.task, args.root, args.episodes, args.attempts, args.expert_fraction,
-                                args.seed, args.num_points, args.workers, args.repo_id, args.point_noise_std_m)
-        print(f"wrote {args.episodes} episodes x {args.attempts} attempts to {root}")
+                                args.seed, args.num_points, args.workers, args.repo_id, args.point_noise_std_m,
+                                near_miss_fraction=args.near_miss_fraction,
+                                stop_at_success=not args.keep_frames_after_success)
+        print(f"wrote {args.episodes} episodes of at most {args.attempts} attempts to {root}")
         if args.push_to_hub:
             push_dataset(root, args.repo_id)
             print(f"pushed {root} to https://huggingface.co/datasets/{args.repo_id}")

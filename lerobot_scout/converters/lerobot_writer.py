@@ -16,6 +16,7 @@ from pathlib import Path
 import numpy as np
 from tqdm import tqdm
 
+from lerobot_scout.core.model import OUTCOME_TYPES
 from lerobot_scout.converters.rollout_format import Episode, InputError, RolloutFormatError, validate_episode
 
 logger = logging.getLogger(__name__)
@@ -108,12 +109,17 @@ def _close_writers(dataset) -> None:
 
 def write_dataset(episodes: Iterable[Episode], root: Path, repo_id: str, num_points: int, action_dim: int,
                   fps: int = DEFAULT_FPS, robot_type: str = "scout_sim", total: int | None = None,
-                  progress: bool = True, env_id: str | None = None) -> Path:
+                  progress: bool = True, env_id: str | None = None, outcome_type: str = "cloud") -> Path:
     """Validate and write every episode; returns `root`. Nothing is left at `root` (or aside) on error.
     `env_id` (the gymnasium id the episodes came from, e.g. "lerobot_scout/PickBar-v1") is recorded as
-    `meta/info.json["scout_env_id"]`, so a dataset names the task version it was simulated with."""
+    `meta/info.json["scout_env_id"]`, so a dataset names the task version it was simulated with.
+    `outcome_type` ("cloud": `environment_state[1]` is the post-action cloud; "flow": it is the per-point flow of
+    the previous scene, the door) is recorded as `meta/info.json["scout_outcome_type"]`: the policies take their
+    `outcome_type` from it and refuse a contradicting one."""
     from lerobot.datasets.lerobot_dataset import LeRobotDataset
 
+    if outcome_type not in OUTCOME_TYPES:
+        raise InputError(f"outcome_type must be one of {OUTCOME_TYPES}, got {outcome_type!r}")
     root = check_new_root(root)
     fps = validate_fps(fps)
     root.parent.mkdir(parents=True, exist_ok=True)
@@ -147,11 +153,12 @@ def write_dataset(episodes: Iterable[Episode], root: Path, repo_id: str, num_poi
         if written == 0:
             raise InputError("no episodes to write")
         dataset.finalize()
+        info_path = staging / "meta" / "info.json"
+        info = json.loads(info_path.read_text())
+        info["scout_outcome_type"] = outcome_type
         if env_id is not None:
-            info_path = staging / "meta" / "info.json"
-            info = json.loads(info_path.read_text())
             info["scout_env_id"] = env_id
-            info_path.write_text(json.dumps(info, indent=4))
+        info_path.write_text(json.dumps(info, indent=4))
         staging.rename(root)
     except BaseException:
         if dataset is not None:

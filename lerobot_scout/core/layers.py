@@ -77,7 +77,9 @@ class PointTokenizer(nn.Module):
     """
 
     def __init__(self, d_model: int, feature_dim: int = 3, num_groups: int = 0, group_size: int = 32,
-                 coordinate_scale_per_m: float = 10.0):
+                 coordinate_scale_per_m: float = 10.0, embed_positions: bool = True):
+        """`embed_positions=False`: tokens carry the features alone, no embedding of where the points (or group
+        centres) are; the door's flow tokens, which must be flow-only values (Appendix A.3)."""
         super().__init__()
         self.scale = coordinate_scale_per_m
         self.num_groups = num_groups
@@ -88,7 +90,7 @@ class PointTokenizer(nn.Module):
             self.point_embed = nn.Sequential(
                 nn.Linear(feature_dim, d_model), nn.GELU(), nn.Linear(d_model, d_model)
             )
-        self.center_embed = nn.Linear(3, d_model)
+        self.center_embed = nn.Linear(3, d_model) if embed_positions else None
 
     def group(self, points: Tensor) -> PointGroups:
         return group_points(points, self.num_groups, self.group_size)
@@ -100,23 +102,22 @@ class PointTokenizer(nn.Module):
         groups = groups if groups is not None else self.group(points)
         if groups.neighbour_index is None:
             per_point = points if features is None else features
-            return self.point_embed(per_point * self.scale) + self.center_embed(points * self.scale), groups
-        if features is None:
-            local = gather_groups(points, groups) - groups.centers[:, :, None]
+            tokens, centers = self.point_embed(per_point * self.scale), points
         else:
-            local = gather_groups(features, groups)
-        tokens = self.point_embed(local * self.scale).amax(dim=2)
-        return tokens + self.center_embed(groups.centers * self.scale), groups
+            if features is None:
+                local = gather_groups(points, groups) - groups.centers[:, :, None]
+            else:
+                local = gather_groups(features, groups)
+            tokens, centers = self.point_embed(local * self.scale).amax(dim=2), groups.centers
+        if self.center_embed is not None:
+            tokens = tokens + self.center_embed(centers * self.scale)
+        return tokens, groups
 
 
 class TransformerBlock(nn.Module):
-    """Pre-norm self-attention block; with `cond_dim`, FiLM on the feed-forward output (scale, shift from q).
+    """Pre-norm self-attention block; with `cond_dim`, FiLM on the feed-forward output (scale, shift from q)."""
 
-    `film_zero_init` starts the FiLM projection at zero, so the block ignores the condition at initialisation
-    (the paper's policy head starts as a pure geometry model and learns to use the belief).
-    """
-
-    def __init__(self, d_model: int, num_heads: int, ff_mult: int = 2, cond_dim: int | None = None, film_zero_init: bool = False):
+    def __init__(self, d_model: int, num_heads: int, ff_mult: int = 2, cond_dim: int | None = None):
         super().__init__()
         if d_model % num_heads:
             raise ValueError(f"d_model={d_model} must be divisible by num_heads={num_heads}")
@@ -128,9 +129,6 @@ class TransformerBlock(nn.Module):
         self.norm_ff = nn.LayerNorm(d_model)
         self.ff = nn.Sequential(nn.Linear(d_model, ff_mult * d_model), nn.GELU(), nn.Linear(ff_mult * d_model, d_model))
         self.film = nn.Linear(cond_dim, 2 * d_model) if cond_dim else None
-        if self.film is not None and film_zero_init:
-            nn.init.zeros_(self.film.weight)
-            nn.init.zeros_(self.film.bias)
 
     def _heads(self, x: Tensor) -> Tensor:
         *lead, tokens, width = x.shape

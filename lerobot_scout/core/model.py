@@ -25,6 +25,8 @@ from lerobot_scout.core.gmm import GaussianMixture
 from lerobot_scout.core.layers import PointTokenizer, TransformerBlock, double_backward_attention, mlp
 
 POSITION_DIMS = 3
+# What an attempt's outcome is: the post-action point cloud, or the per-point flow of the previous scene (door).
+OUTCOME_TYPES = ("cloud", "flow")
 
 
 class ScoutHyperparams(Protocol):
@@ -59,10 +61,8 @@ class SceneTokens:
     tokens: Tensor
 
 
-def transformer_stack(hp: ScoutHyperparams, count: int, cond_dim: int | None = None, film_zero_init: bool = False) -> nn.ModuleList:
-    return nn.ModuleList(
-        TransformerBlock(hp.d_model, hp.num_heads, hp.ff_mult, cond_dim, film_zero_init) for _ in range(count)
-    )
+def transformer_stack(hp: ScoutHyperparams, count: int, cond_dim: int | None = None) -> nn.ModuleList:
+    return nn.ModuleList(TransformerBlock(hp.d_model, hp.num_heads, hp.ff_mult, cond_dim) for _ in range(count))
 
 
 class OutcomeEncoder(nn.Module):
@@ -72,9 +72,10 @@ class OutcomeEncoder(nn.Module):
         super().__init__()
         self.uses_flow = hp.outcome_type == "flow"
         self.position_tokenizer = PointTokenizer(hp.d_model, 3, hp.num_groups, hp.group_size, hp.coordinate_scale_per_m)
-        # Door: flow is embedded apart from the positions; the first block attends with position+flow as
-        # queries/keys and flow alone as values (Appendix A.3).
-        self.flow_tokenizer = PointTokenizer(hp.d_model, 3, hp.num_groups, hp.group_size, hp.coordinate_scale_per_m) if self.uses_flow else None
+        # Door: flow is embedded apart from the positions (no position embedding in its tokens); the first block
+        # attends with position+flow as queries/keys and flow alone as values (Appendix A.3).
+        self.flow_tokenizer = PointTokenizer(hp.d_model, 3, hp.num_groups, hp.group_size, hp.coordinate_scale_per_m,
+                                             embed_positions=False) if self.uses_flow else None
         self.blocks = transformer_stack(hp, hp.encoder_layers)
         self.norm = nn.LayerNorm(hp.d_model)
         self.project = nn.Linear(2 * hp.d_model, hp.outcome_dim)
@@ -146,11 +147,14 @@ class GMMPolicyHead(nn.Module):
         self.context_dim = context_dim
         self.num_components = hp.num_components
         self.scale = hp.coordinate_scale_per_m
-        self.blocks = transformer_stack(hp, hp.policy_layers, cond_dim=context_dim or None, film_zero_init=True)
+        # FiLM and the context part of the heads' input layers start at PyTorch's default init, so the output
+        # depends on c from the first step and the outer loss reaches the encoders (and q0) through it; only the
+        # residual projections c -> (dw, dmu) start at zero (Appendix A.2). With every c path zeroed, the
+        # gradient to E, f and q0 is exactly 0 at initialisation (issue 13, point 2).
+        self.blocks = transformer_stack(hp, hp.policy_layers, cond_dim=context_dim or None)
         self.norm = nn.LayerNorm(hp.d_model)
         k, a = hp.num_components, action_dim
-        # Two MLP heads on [token feature, c]; the c part of their input layer starts at zero. (Created in this
-        # order so that a seed gives the same initial weights as before the head took an optional context.)
+        # Two MLP heads on [token feature, c] (the input layer split in a token part and a c part).
         self.weight_in = nn.Linear(hp.d_model, hp.d_model)
         if context_dim:
             self.weight_in_belief = nn.Linear(context_dim, hp.d_model, bias=False)
@@ -163,7 +167,7 @@ class GMMPolicyHead(nn.Module):
             # Zero-initialised residual projections c -> dw, dmu (Appendix A.2).
             self.delta_weight = nn.Linear(context_dim, k)
             self.delta_mean = nn.Linear(context_dim, k * a)
-            for layer in (self.weight_in_belief, self.mean_in_belief, self.delta_weight, self.delta_mean):
+            for layer in (self.delta_weight, self.delta_mean):
                 nn.init.zeros_(layer.weight)
                 if layer.bias is not None:
                     nn.init.zeros_(layer.bias)
@@ -232,7 +236,7 @@ class PointCloudGMM(nn.Module):
         super().__init__()
         if action_dim not in (POSITION_DIMS, 2 * POSITION_DIMS):
             raise ValueError(f"action_dim must be 3 (a point) or 6 (a point and a direction), got {action_dim}")
-        if hp.outcome_type not in ("cloud", "flow"):
+        if hp.outcome_type not in OUTCOME_TYPES:
             raise ValueError(f"outcome_type must be 'cloud' or 'flow', got {hp.outcome_type!r}")
         self.hp = hp
         self.action_dim = action_dim
@@ -267,9 +271,13 @@ class ScoutModel(PointCloudGMM):
         return self.initial_belief.expand(batch_size, -1)
 
     def inner_loss(self, belief: Tensor, history: AttemptHistory) -> Tensor:
-        """Per-row L_inner (B,): mean over valid attempts of the latent MSE; 0 where a row has none."""
+        """Per-row L_inner (B,): mean over valid attempts of ||f(q, a_t, o_t) - E(o_t+1)||^2; 0 where a row has none.
+
+        The squared norm is summed over the latent dims, as in the paper's L_inner: a mean over the d_z dims
+        divides the inner gradient by d_z, and with alpha = 1 q then barely moved (the adapted and q0 NLL stayed
+        equal through training; issue 13)."""
         predicted = self.dynamics(belief, history.prepared)
-        error = (predicted - history.target).square().mean(-1)
+        error = (predicted - history.target).square().sum(-1)
         mask = history.mask.to(error.dtype)
         return (error * mask).sum(-1) / mask.sum(-1).clamp(min=1.0)
 

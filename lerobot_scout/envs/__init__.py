@@ -8,7 +8,7 @@ Versions: a task whose dynamics or success rule change gets a new version and th
 physics is gone, so the old id would lie). v1 of the five ISE tasks (issue 8): success judged only with the
 part at rest, hidden value only in `info["privileged"]`; Open Box / Turn Faucet with a force-guarded finger
 (no blind solution); Slide Brick with every action coordinate used and bounds covering every friction; Pick
-Bar with HAVE's 0.4-1.0 m bars, two cameras and 2 mm point noise by default. See docs/tasks.md.
+Bar with HAVE's 0.4-1.0 m bars, a camera that sees all of them and 2 mm point noise by default. See docs/tasks.md.
 """
 
 from gymnasium.envs.registration import register, registry
@@ -25,6 +25,16 @@ TASKS: dict[str, tuple[str, str]] = {
     "TurnFaucet-v1": ("lerobot_scout.envs.turn_faucet:TurnFaucetEnv", "scout_turn_faucet"),
     "AmbiguousDoor-v1": ("lerobot_scout.envs.ambiguous_door:AmbiguousDoorEnv", "scout_ambiguous_door"),
 }
+
+
+
+def task_outcome_type(task: str) -> str:
+    """"cloud" or "flow": what a `TASKS` task's outcome slot (`environment_state[1]`) holds (its class's
+    `outcome_type`)."""
+    from gymnasium.envs.registration import load_env_creator
+
+    return load_env_creator(TASKS[task][0]).outcome_type
+
 
 for _task, (_entry_point, _) in TASKS.items():
     _id = f"{NAMESPACE}/{_task}"

@@ -191,6 +191,7 @@ class AmbiguousDoorEnv(AttemptEnv):
     """Open a procedurally generated door whose push/pull and hinge side are hidden, with a suction gripper."""
 
     keeps_state = True
+    outcome_type = "flow"
     cloud_hidden_geom_groups = (2,)  # the gripper never occludes the door
 
     def __init__(

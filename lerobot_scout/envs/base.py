@@ -132,6 +132,8 @@ class DepthPointCloudCamera:
     ) -> None:
         self._model = model
         self._renderer = mujoco.Renderer(model, height=height_px, width=width_px)
+        self._depth_px = np.empty((height_px, width_px), dtype=np.float32)
+        self._rgb_px = np.empty((height_px, width_px, 3), dtype=np.uint8)
         self._option = mujoco.MjvOption()
         for group in hidden_geom_groups:
             self._option.geomgroup[group] = 0
@@ -141,6 +143,8 @@ class DepthPointCloudCamera:
             camera_id = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_CAMERA, name)
             if camera_id < 0:
                 raise ValueError(f"point-cloud camera {name!r} is not in the model")
+            if model.cam_projection[camera_id] != mujoco.mjtProjection.mjPROJ_PERSPECTIVE:
+                raise ValueError(f"point-cloud camera {name!r} must be a perspective camera, got an orthographic one")
             focal_px = 0.5 * height_px / math.tan(math.radians(model.cam_fovy[camera_id]) / 2.0)
             cols, rows = np.meshgrid(np.arange(width_px) + 0.5, np.arange(height_px) + 0.5)
             rays = np.stack(
@@ -154,22 +158,57 @@ class DepthPointCloudCamera:
         """All visible points of the geoms flagged in `geom_mask` (ngeom bools): ((M, 3) float64, (M,) int32)."""
         points, geom_ids = [], []
         for camera_id, rays in zip(self._camera_ids, self._rays):
-            self._renderer.enable_depth_rendering()
-            self._renderer.update_scene(data, camera=camera_id, scene_option=self._option)
-            depth_m = self._renderer.render().reshape(-1)
-            self._renderer.disable_depth_rendering()
-            self._renderer.enable_segmentation_rendering()
-            self._renderer.update_scene(data, camera=camera_id, scene_option=self._option)
-            segmentation = self._renderer.render().reshape(-1, 2)
-            self._renderer.disable_segmentation_rendering()
-            ids = segmentation[:, 0]
-            is_geom = (segmentation[:, 1] == int(mujoco.mjtObj.mjOBJ_GEOM)) & (ids >= 0)
-            keep = np.flatnonzero(is_geom)
-            keep = keep[geom_mask[ids[keep]]]
-            points_camera = rays[keep] * depth_m[keep, None]
+            depth_buffer, segment_ids = self._render(data, camera_id)
+            geom_of_segment = self._object_geom_of_segment(geom_mask)
+            ids = geom_of_segment[segment_ids.reshape(-1)]
+            keep = np.flatnonzero(ids >= 0)
+            depth_m = self._metric_depth_m(depth_buffer.reshape(-1)[keep])
+            points_camera = rays[keep] * depth_m[:, None]
             points.append(points_camera @ data.cam_xmat[camera_id].reshape(3, 3).T + data.cam_xpos[camera_id])
             geom_ids.append(ids[keep].astype(np.int32))
         return np.concatenate(points), np.concatenate(geom_ids)
+
+    def _render(self, data: mujoco.MjData, camera_id: int) -> tuple[np.ndarray, np.ndarray]:
+        """One segmentation render, read back once into both buffers: the raw depth buffer and the segment id of
+        every pixel, in image row order (top row first). `mujoco.Renderer` renders this very same frame (its depth
+        mode also renders with segmentation flags) once for depth and again for segmentation; on a software GL
+        (EGL on llvmpipe) that render is most of an attempt's time, so it is done once here: the same pixels, the
+        same numbers. Uses the Renderer's GL and MjrContext attributes of the pinned mujoco==4.0.1 (EGL, OSMesa
+        and GLFW contexts read rows bottom-up, hence the flip)."""
+        renderer = self._renderer
+        renderer.update_scene(data, camera=camera_id, scene_option=self._option)
+        scene = renderer.scene
+        scene.flags[mujoco.mjtRndFlag.mjRND_SEGMENT] = True
+        scene.flags[mujoco.mjtRndFlag.mjRND_IDCOLOR] = True
+        if renderer._gl_context is not None:  # noqa: SLF001
+            renderer._gl_context.make_current()  # noqa: SLF001
+        mujoco.mjr_render(renderer._rect, scene, renderer._mjr_context)  # noqa: SLF001
+        mujoco.mjr_readPixels(self._rgb_px, self._depth_px, renderer._rect, renderer._mjr_context)  # noqa: SLF001
+        rgb = np.flipud(self._rgb_px).astype(np.int32)  # GL rows run bottom-up
+        return np.flipud(self._depth_px), rgb[..., 0] + (rgb[..., 1] << 8) + (rgb[..., 2] << 16)
+
+    def _object_geom_of_segment(self, geom_mask: np.ndarray) -> np.ndarray:
+        """Lookup from a pixel's segment id (0: background, else scene geom segid + 1) to the model geom id if it
+        is one of the flagged geoms, else -1 (the decoding `mujoco.Renderer`'s segmentation mode does)."""
+        scene = self._renderer.scene
+        lookup = np.full(scene.ngeom + 1, -1, dtype=np.int64)
+        for geom in scene.geoms[: scene.ngeom]:
+            is_object = geom.objtype == mujoco.mjtObj.mjOBJ_GEOM and geom.objid >= 0 and geom_mask[geom.objid]
+            if geom.segid != -1 and is_object:
+                lookup[geom.segid + 1] = geom.objid
+        return lookup
+
+    def _metric_depth_m(self, depth_buffer: np.ndarray) -> np.ndarray:
+        """Distance along the optical axis (float32 metres) of raw reversed-Z depth-buffer values, the same
+        arithmetic as `mujoco.Renderer`'s depth mode for a perspective camera."""
+        extent = self._model.stat.extent
+        zfar = np.float32(self._model.vis.map.zfar * extent)
+        znear = np.float32(self._model.vis.map.znear * extent)
+        c_coef = -(zfar + znear) / (zfar - znear)
+        d_coef = -(np.float32(2) * zfar * znear) / (zfar - znear)
+        c_coef = np.float32(-0.5) * c_coef - np.float32(0.5)
+        d_coef = np.float32(-0.5) * d_coef
+        return (d_coef / (depth_buffer.astype(np.float64) + c_coef)).astype(np.float32)
 
     def close(self) -> None:
         """Free the OpenGL context."""
@@ -200,6 +239,9 @@ class AttemptEnv(gym.Env):
 
     # Task configuration (class attributes, overridden by subclasses).
     keeps_state: bool = False  # False: the scene is reset to its initial state before every attempt
+    # What `environment_state[1]` holds: "cloud" (the post-action object cloud) or "flow" (per-point flow of the
+    # previous scene, the door). Datasets record it (`meta/info.json["scout_outcome_type"]`) and policies read it.
+    outcome_type: str = "cloud"
     cloud_camera_names: tuple[str, ...] = ("cloud",)
     cloud_width_px: int = 320
     cloud_height_px: int = 240
@@ -446,14 +488,16 @@ class AttemptEnv(gym.Env):
         start_pos = self.data.mocap_pos[mocap_id].copy()
         start_quat = self.data.mocap_quat[mocap_id].copy()
         target_pos_m = np.asarray(target_pos_m, dtype=np.float64)
+        offset_m = target_pos_m - start_pos
+        mocap_pos = self.data.mocap_pos  # a view of the MjData buffer, looked up once rather than every step
 
         def place(fraction: float) -> None:
-            self.data.mocap_pos[mocap_id] = start_pos + fraction * (target_pos_m - start_pos)
+            mocap_pos[mocap_id] = start_pos + fraction * offset_m
             if target_quat is not None:
                 quat = (1.0 - fraction) * start_quat + fraction * np.asarray(target_quat, dtype=np.float64)
                 self.data.mocap_quat[mocap_id] = quat / np.linalg.norm(quat)
 
-        self._sweep(float(np.linalg.norm(target_pos_m - start_pos)) / speed_m_s, place)
+        self._sweep(float(np.linalg.norm(offset_m)) / speed_m_s, place)
         self.simulate(settle_steps)
 
     def move_actuators(

@@ -16,17 +16,26 @@ from lerobot.configs.types import FeatureType, NormalizationMode
 from lerobot.optim.optimizers import AdamWConfig
 from lerobot.utils.constants import ACTION, OBS_ENV_STATE, OBS_STATE
 
+from lerobot_scout.core.model import OUTCOME_TYPES
+
 # Sizes that a preset fills in when they are left unset (each config fills only the fields it has).
 # `paper` is Appendix A (one token per point); `cpu` groups the points into a few dozen local tokens so that a
 # 2-core machine trains in minutes.
 PRESETS: dict[str, dict[str, int]] = {
-    "cpu": dict(d_model=64, num_heads=4, num_groups=32, group_size=32, policy_layers=2, dynamics_layers=2,
+    "cpu": dict(d_model=64, num_heads=4, num_groups=32, policy_layers=2, dynamics_layers=2,
                 encoder_layers=1, belief_dim=32, outcome_dim=32, latent_dim=32, history_length=8, inner_steps=3),
     "paper": dict(d_model=128, num_heads=4, num_groups=0, group_size=32, policy_layers=4, dynamics_layers=4,
                   encoder_layers=2, belief_dim=64, outcome_dim=64, latent_dim=64, history_length=8, inner_steps=3),
 }
 ACTION_SELECTIONS = ("sample", "argmax")
-OUTCOME_TYPES = ("cloud", "flow")
+# `group_size` left unset: twice the points per group, at least this. Groups of k nearest neighbours around
+# farthest-point centres overlap, so G x k = N leaves points out: at N = 1200, 32 groups of 32 missed 22-27 % of
+# the points of every task, 32 of 75 (2N/G) miss 0.1-1.5 % (issue 13, point 4; measured on 4 scenes per task).
+MIN_GROUP_SIZE = 32
+# K per task when `num_components` is left unset (the paper, Appendix A.2): 2 for the binary ISE tasks, else 4.
+# Looked up by the task name of the dataset's `meta/info.json["scout_env_id"]`, version left out.
+BINARY_TASK_NUM_COMPONENTS = {"OpenBox": 2, "TurnFaucet": 2}
+DEFAULT_NUM_COMPONENTS = 4
 
 # Range of every float field: (lowest, lowest allowed?, highest). A field missing here only has to be finite.
 # The upper bounds are "sane", not tight: they catch a typo (1e30) without limiting a real experiment.
@@ -74,25 +83,31 @@ class AttemptPolicyConfig(PreTrainedConfig):
         preset: "cpu" or "paper"; fills every size left as None.
         num_points: N, points per cloud; inputs with another count are rejected.
         history_length: attempts of history per training sample (frames t-H..t via `observation_delta_indices`).
-        inference_history_length: attempts kept per env by `select_action` (oldest dropped beyond).
+        inference_history_length: attempts kept per env by `select_action` (oldest dropped beyond); None: the
+            trained `history_length`, so the inner loop never sees more attempts than it was meta-trained on
+            (beyond that window a belief drifted by 1e-3 to 1e-2 from the trained computation; issue 13).
         d_model, num_heads, ff_mult: transformer width, heads, feed-forward expansion.
         num_groups, group_size: points are grouped into `num_groups` tokens of `group_size` neighbours;
-            0 groups = one token per point (the paper's architecture).
+            0 groups = one token per point (the paper's architecture). group_size None: max(32, 2N/G), so
+            (almost) every point is in some token.
         policy_layers: blocks in the GMM head.
         coordinate_scale_per_m: metres -> network units (a fixed unit change, not a per-point normalisation:
             tabletop scenes span tenths of a metre, which would leave the embeddings dominated by biases).
-        num_components: K mixture components per token (4 for continuous hidden values, 2 for binary ones).
+        num_components: K mixture components per token; None: from the dataset's task, 2 for the binary tasks
+            (Open Box, Turn Faucet), 4 otherwise (Appendix A.2), see `resolve_dataset_defaults`.
         gmm_position_std_m, gmm_direction_std: the fixed standard deviations of the mixture components.
         action_selection: "sample" a component by weight, or "argmax" the heaviest one; the action is the
             component's mean. Sampling uses torch's global RNG, which `lerobot-eval` seeds.
-        outcome_type: "cloud" (post-action point cloud) or "flow" (per-point flow of the previous scene, door).
+        outcome_type: "cloud" (post-action point cloud) or "flow" (per-point flow of the previous scene, door);
+            None: what the dataset records (`meta/info.json["scout_outcome_type"]`), "cloud" without a dataset.
+            A value that contradicts the dataset is refused.
         optimizer_lr, optimizer_weight_decay, optimizer_grad_clip_norm: the AdamW preset.
     """
 
     preset: str = "cpu"
     num_points: int = 1200
     history_length: int | None = None
-    inference_history_length: int = 20
+    inference_history_length: int | None = None
 
     d_model: int | None = None
     num_heads: int | None = None
@@ -103,11 +118,11 @@ class AttemptPolicyConfig(PreTrainedConfig):
 
     coordinate_scale_per_m: float = 10.0
 
-    num_components: int = 4
+    num_components: int | None = None
     gmm_position_std_m: float = 0.02
     gmm_direction_std: float = 0.25
     action_selection: str = "sample"
-    outcome_type: str = "cloud"
+    outcome_type: str | None = None
 
     optimizer_lr: float = 1e-3
     optimizer_weight_decay: float = 1e-4
@@ -130,12 +145,18 @@ class AttemptPolicyConfig(PreTrainedConfig):
         for name, value in PRESETS[self.preset].items():
             if hasattr(self, name) and getattr(self, name) is None:
                 setattr(self, name, value)
+        if self.group_size is None and self.num_groups:
+            self.group_size = min(self.num_points, max(MIN_GROUP_SIZE, math.ceil(2 * self.num_points / self.num_groups)))
+        elif self.group_size is None:
+            self.group_size = MIN_GROUP_SIZE  # unused with one token per point
         if self.action_selection not in ACTION_SELECTIONS:
             raise ValueError(f"action_selection must be one of {ACTION_SELECTIONS}, got {self.action_selection!r}")
-        if self.outcome_type not in OUTCOME_TYPES:
+        if self.inference_history_length is None:
+            self.inference_history_length = self.history_length
+        if self.outcome_type is not None and self.outcome_type not in OUTCOME_TYPES:
             raise ValueError(f"outcome_type must be one of {OUTCOME_TYPES}, got {self.outcome_type!r}")
         for name in POSITIVE_INTS:
-            if hasattr(self, name) and getattr(self, name) < 1:
+            if getattr(self, name, None) is not None and getattr(self, name) < 1:
                 raise ValueError(f"{name} must be >= 1, got {getattr(self, name)}")
         if self.num_groups < 0 or self.num_groups > self.num_points:
             raise ValueError(f"num_groups must be in [0, num_points={self.num_points}], got {self.num_groups}")
@@ -144,8 +165,28 @@ class AttemptPolicyConfig(PreTrainedConfig):
         if self.d_model % self.num_heads:
             raise ValueError(f"d_model={self.d_model} must be divisible by num_heads={self.num_heads}")
         for f in fields(self):
-            if f.type in ("float", float):
+            if f.type in ("float", float) or (f.type == "float | None" and getattr(self, f.name) is not None):
                 check_float_field(f.name, getattr(self, f.name))
+
+    def resolve_dataset_defaults(self, info: dict | None) -> None:
+        """Fill the fields left as None that the training data decides, from its `meta/info.json` (`info`; None
+        when there is no dataset, e.g. a config built in code): `outcome_type` from "scout_outcome_type",
+        `num_components` from the task of "scout_env_id". An `outcome_type` that contradicts the dataset is
+        refused, naming both: the door's flows read as clouds would train silently on the wrong input."""
+        info = info or {}
+        recorded = info.get("scout_outcome_type")
+        if recorded is not None and recorded not in OUTCOME_TYPES:
+            raise ValueError(f"the dataset's meta/info.json 'scout_outcome_type' must be one of {OUTCOME_TYPES}, "
+                             f"got {recorded!r}")
+        if self.outcome_type is None:
+            self.outcome_type = recorded or "cloud"
+        elif recorded is not None and recorded != self.outcome_type:
+            raise ValueError(f"outcome_type={self.outcome_type!r} contradicts the dataset, whose meta/info.json "
+                             f"records scout_outcome_type={recorded!r}; leave --policy.outcome_type unset to "
+                             f"take the dataset's")
+        if self.num_components is None:
+            task = str(info.get("scout_env_id", "")).rsplit("/", 1)[-1].rsplit("-v", 1)[0]
+            self.num_components = BINARY_TASK_NUM_COMPONENTS.get(task, DEFAULT_NUM_COMPONENTS)
 
     # -- LeRobot hooks ----------------------------------------------------------------------------------
     @property

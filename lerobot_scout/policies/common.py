@@ -199,12 +199,15 @@ class AttemptPolicy(ScoutHubMixin, PreTrainedPolicy):  # mixin: our model card, 
     name = "scout_attempt_policy"  # abstract: never registered
     needs_grad_at_inference = False  # SCOUT's inner loop takes gradients inside lerobot-eval's inference_mode
 
-    def __init__(self, config: AttemptPolicyConfig, **kwargs: Any):
+    def __init__(self, config: AttemptPolicyConfig, dataset_meta: Any = None, **kwargs: Any):
+        """`dataset_meta` (LeRobot's `make_policy` passes the training dataset's metadata) fills the config
+        fields that the data decides (`resolve_dataset_defaults`)."""
         if not isinstance(config, self.config_class):
             kind = getattr(config, "type", type(config).__name__)
             raise TypeError(f"{type(self).__name__} needs a '{self.name}' config, got a '{kind}' config "
                             f"({type(config).__name__}); is this a checkpoint of another policy type?")
         super().__init__(config)
+        config.resolve_dataset_defaults(getattr(dataset_meta, "info", None))
         config.validate_features()
         self.config = config
         self.model = self._build_model()

@@ -6,7 +6,8 @@ from dataclasses import dataclass
 
 from lerobot.configs.policies import PreTrainedConfig
 
-from lerobot_scout.policies.base_config import ACTION_SELECTIONS, OUTCOME_TYPES, PRESETS, AttemptPolicyConfig
+from lerobot_scout.core.model import OUTCOME_TYPES
+from lerobot_scout.policies.base_config import ACTION_SELECTIONS, PRESETS, AttemptPolicyConfig, check_float_field
 
 __all__ = ["ACTION_SELECTIONS", "OUTCOME_TYPES", "PRESETS", "ScoutConfig"]
 
@@ -26,14 +27,15 @@ class ScoutConfig(AttemptPolicyConfig):
             (None: the same as `inner_steps`; more steps than trained with can overshoot).
         inner_lr: alpha, the inner-loop step size on q (finite, in (0, 1e3]).
         first_order: drop the second-order terms of the inner loop in meta-training (cheaper). E then gets no
-            gradient from the outer NLL; f still learns, from the auxiliary dynamics term below when
-            `dynamics_loss_weight > 0` (the default), and E from the reconstruction loss if enabled.
+            gradient from the outer NLL; f learns only from the auxiliary dynamics term below (when
+            `dynamics_loss_weight > 0`), and E from the reconstruction loss if enabled.
         dynamics_loss_weight: weight of an auxiliary outer term, L_inner at the adapted belief with the
-            outcome latents detached. Not in the paper's objective (set 0 for it): it teaches f to explain the
-            part of each outcome that the scene and action already predict, so the inner gradient carries the
-            hidden part from the first few hundred steps on; without it short CPU runs did not start adapting.
+            outcome latents detached. Not in the paper's objective; 0 (the default) is the paper's. Measured on
+            Pick Bar (issue 13): with it at 1 the adapted and q0 NLL stayed within 0.02 after 300 steps (f learns
+            to explain outcomes without q, so the inner gradient carries little), without it they part by 0.6.
         adapt_belief: if False, `select_action` keeps q at q0 (the no-adaptation ablation of a checkpoint).
         reconstruction_weight: lambda of the flow reconstruction loss (door; Appendix A.4); 0 disables it.
+            None: 1 (the paper's lambda) when the outcome is a flow, else 0.
         decoder_hidden_dim: width of the flow decoder.
     """
 
@@ -46,10 +48,10 @@ class ScoutConfig(AttemptPolicyConfig):
     eval_inner_steps: int | None = None
     inner_lr: float = 1.0
     first_order: bool = False
-    dynamics_loss_weight: float = 1.0
+    dynamics_loss_weight: float = 0.0
     adapt_belief: bool = True
 
-    reconstruction_weight: float = 0.0
+    reconstruction_weight: float | None = None
     decoder_hidden_dim: int = 128
 
     def __post_init__(self) -> None:
@@ -61,3 +63,11 @@ class ScoutConfig(AttemptPolicyConfig):
                              f"inner_steps={self.inner_steps}, eval_inner_steps={self.eval_inner_steps}")
         if self.decoder_hidden_dim < 1:
             raise ValueError(f"decoder_hidden_dim must be >= 1, got {self.decoder_hidden_dim}")
+
+    def resolve_dataset_defaults(self, info: dict | None) -> None:
+        """Also `reconstruction_weight`: the paper's lambda = 1 for flow outcomes (without it the door's encoder
+        collapses, Appendix A.4), 0 for clouds."""
+        super().resolve_dataset_defaults(info)
+        if self.reconstruction_weight is None:
+            self.reconstruction_weight = 1.0 if self.outcome_type == "flow" else 0.0
+        check_float_field("reconstruction_weight", self.reconstruction_weight)

@@ -1,0 +1,166 @@
+"""SCOUT ablations through the benchmark harness: each issue-13 change undone alone, mean attempts counted exactly.
+
+    MUJOCO_GL=egl python benchmarks/ablation.py --task PickBar --variants defaults,aux_dynamics_loss,q0 \
+        --out benchmarks/results/ablation
+    python benchmarks/ablation.py --table benchmarks/results/ablation      # the markdown table, from the files
+
+A variant is the defaults with one change: its dataset options (`scout-generate` flags), its `lerobot-train`
+policy flags, or its evaluation overrides (`select_action` settings of the same checkpoint). Each variant trains
+with the harness's stock `lerobot-train` command (`training_command`) on the harness's dataset sizes, and is
+evaluated by the harness's `evaluate` (LeRobot's vector env, exact counting) on the harness's held-out seeds,
+disjoint from every training seed. Resumable: a finished variant is `OUT/<task>/<variant>.json` (per-episode
+seeds, attempts, successes, the command and checkpoint hash) and is skipped on a rerun; datasets and trainings
+live under `outputs/ablation/` and are reused by the variants that share them.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import os
+import sys
+import time
+from pathlib import Path
+
+from lerobot_scout.benchmark.harness import (Sizes, canonical_task, cli_path, evaluate, evaluation_seeds,
+                                             file_sha256, run_logged, training_command, versions)
+from lerobot_scout.benchmark.statistics import compare, mean_and_standard_error
+from lerobot_scout.envs import MAX_ATTEMPTS
+from lerobot_scout.headless import prepare_headless_run
+
+# name -> (what it undoes, dataset flags, lerobot-train policy flags, evaluation overrides)
+VARIANTS: dict[str, tuple[str, dict[str, str], dict[str, str], dict]] = {
+    "defaults": ("nothing: every change of issue 13", {}, {}, {}),
+    "q0": ("adaptation: the same checkpoint with q kept at q0", {}, {}, {"adapt_belief": False}),
+    "aux_dynamics_loss": ("the paper's objective: the auxiliary dynamics term back at weight 1", {},
+                          {"dynamics_loss_weight": "1.0"}, {}),
+    "mean_inner_loss": ("the inner loss summed over latent dims: the old mean (inner_lr / d_z)", {},
+                        {"inner_lr": "0.03125"}, {}),
+    "history_4": ("full histories: trained on 4 attempts of history (inference window 4 too)", {},
+                  {"history_length": "4"}, {}),
+    "old_data": ("the data fixes: fixed-length episodes, no near misses, expert fraction 0.3",
+                 {"--expert-fraction": "0.3", "--near-miss-fraction": "0", "--keep-frames-after-success": ""},
+                 {}, {}),
+    "argmax": ("sampling at test time: the heaviest component instead", {}, {}, {"action_selection": "argmax"}),
+}
+WORK = Path("outputs/ablation")
+
+
+def dataset_root(task: str, dataset_flags: dict[str, str]) -> Path:
+    name = "defaults" if not dataset_flags else "_".join(f"{k.strip('-')}{v}" for k, v in sorted(dataset_flags.items()))
+    return WORK / "datasets" / task / name
+
+
+def ensure_dataset(task: str, sizes: Sizes, dataset_flags: dict[str, str]) -> Path:
+    root = dataset_root(task, dataset_flags)
+    if (root / "meta" / "info.json").exists():
+        return root
+    flags = {"--expert-fraction": str(sizes.expert_fraction), "--near-miss-fraction": str(sizes.near_miss_fraction),
+             **dataset_flags}
+    command = [cli_path("scout-generate"), "--task", task, "--root", str(root), "--episodes",
+               str(sizes.dataset_episodes), "--attempts", str(sizes.attempts_per_episode), "--seed", str(sizes.seed),
+               "--num-points", str(sizes.num_points), "--workers", str(os.cpu_count() or 1)]
+    for flag, value in flags.items():
+        command += [flag] + ([value] if value else [])
+    root.parent.mkdir(parents=True, exist_ok=True)
+    run_logged(command, root.with_suffix(".log"), what=f"dataset {root}")
+    return root
+
+
+def ensure_checkpoint(task: str, sizes: Sizes, dataset: Path, policy_flags: dict[str, str]) -> tuple[Path, list]:
+    name = "defaults" if not policy_flags else "_".join(f"{k}{v}" for k, v in sorted(policy_flags.items()))
+    train_dir = WORK / "train" / task / f"{dataset.name}__{name}"
+    checkpoint = train_dir / "checkpoints" / "last" / "pretrained_model"
+    command = training_command(WORK, task, "scout", sizes, train_dir)
+    command = [f"--dataset.root={dataset}" if part.startswith("--dataset.root=") else part for part in command]
+    command = [part for part in command if not any(part.startswith(f"--policy.{k}=") for k in policy_flags)]
+    command += [f"--policy.{k}={v}" for k, v in policy_flags.items()]
+    if not (checkpoint / "model.safetensors").exists():
+        if train_dir.exists():
+            import shutil
+
+            shutil.rmtree(train_dir)  # an unfinished training starts again (lerobot-train wants a new folder)
+        train_dir.parent.mkdir(parents=True, exist_ok=True)
+        run_logged(command, train_dir.with_suffix(".log"), what=f"training {train_dir}")
+    return checkpoint, command
+
+
+def run_variant(task: str, variant: str, sizes: Sizes, out: Path, defaults_checkpoint: Path | None = None) -> dict:
+    result_file = out / task / f"{variant}.json"
+    if result_file.exists():
+        return json.loads(result_file.read_text())
+    undoes, dataset_flags, policy_flags, overrides = VARIANTS[variant]
+    start = time.perf_counter()
+    if defaults_checkpoint is not None and not dataset_flags and not policy_flags:
+        # A checkpoint trained at the defaults elsewhere (the main job's: same dataset sizes and seed, same
+        # training settings); the command that trained it is its own train_config.json.
+        checkpoint = defaults_checkpoint
+        command = [f"see {checkpoint / 'train_config.json'}"]
+    else:
+        dataset = ensure_dataset(task, sizes, dataset_flags)
+        checkpoint, command = ensure_checkpoint(task, sizes, dataset, policy_flags)
+    seeds = evaluation_seeds(sizes)
+    result = evaluate(task, "scout", sizes, seeds, checkpoint, overrides or None, progress=True)
+    result.update({"task": task, "variant": variant, "undoes": undoes, "dataset_flags": dataset_flags,
+                   "policy_flags": policy_flags, "eval_overrides": overrides, "train_command": command,
+                   "checkpoint": str(checkpoint), "checkpoint_sha256": file_sha256(checkpoint / "model.safetensors"),
+                   "sizes": dataclasses.asdict(sizes), "versions": versions(),
+                   "wall_seconds": time.perf_counter() - start})
+    result_file.parent.mkdir(parents=True, exist_ok=True)
+    partial = result_file.with_suffix(".partial")
+    partial.write_text(json.dumps(result, indent=1))
+    partial.replace(result_file)
+    return result
+
+
+def table(out: Path) -> str:
+    """Markdown: per task, every finished variant's mean +- s.e. and its Mann-Whitney test against `defaults`."""
+    lines = ["| task | variant | undoes | mean attempts | std err | success within 20 (%) | vs defaults: p |",
+             "|---|---|---|---|---|---|---|"]
+    for task_dir in sorted(p for p in out.iterdir() if p.is_dir()):
+        results = {p.stem: json.loads(p.read_text()) for p in sorted(task_dir.glob("*.json"))}
+        base = results.get("defaults")
+        for variant in [v for v in VARIANTS if v in results]:
+            result = results[variant]
+            mean, error = mean_and_standard_error(result["attempts"])
+            success = 100 * sum(result["successes"]) / len(result["successes"])
+            p = "" if base is None or variant == "defaults" else \
+                f"{compare(task_dir.name, variant, base['attempts'], result['attempts']).p_value:.2g}"
+            lines.append(f"| {task_dir.name} | `{variant}` | {result['undoes']} | {mean:.2f} | {error:.2f} | "
+                         f"{success:.1f} | {p} |")
+    return "\n".join(lines)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--task", default="PickBar")
+    parser.add_argument("--variants", default=",".join(VARIANTS), help=f"comma-separated of {', '.join(VARIANTS)}")
+    parser.add_argument("--out", type=Path, default=Path("benchmarks/results/ablation"))
+    parser.add_argument("--eval-episodes", type=int, default=200)
+    parser.add_argument("--table", type=Path, metavar="OUT", help="print the table of OUT's finished variants")
+    parser.add_argument("--defaults-checkpoint", type=Path, default=None,
+                        help="a pretrained_model trained at the defaults (e.g. the main job's): the variants that "
+                             "change no data or training flag evaluate it instead of training again")
+    args = parser.parse_args()
+    if args.table is not None:
+        print(table(args.table))
+        return
+    variants = args.variants.split(",")
+    unknown = [v for v in variants if v not in VARIANTS]
+    if unknown:
+        parser.error(f"unknown variant(s) {unknown}; valid: {', '.join(VARIANTS)}")
+    prepare_headless_run()
+    task = canonical_task(args.task)
+    sizes = Sizes(eval_episodes=args.eval_episodes)
+    for variant in variants:
+        print(f"== {task} / {variant}: {VARIANTS[variant][0]}", flush=True)
+        result = run_variant(task, variant, sizes, args.out, args.defaults_checkpoint)
+        mean, error = mean_and_standard_error(result["attempts"])
+        print(f"   {mean:.2f} +- {error:.2f} attempts over {len(result['attempts'])} episodes "
+              f"(failures count {MAX_ATTEMPTS})", flush=True)
+    print(table(args.out))
+
+
+if __name__ == "__main__":
+    sys.exit(main())
