@@ -64,7 +64,7 @@ def ensure_dataset(task: str, sizes: Sizes, dataset_flags: dict[str, str]) -> Pa
     for flag, value in flags.items():
         command += [flag] + ([value] if value else [])
     root.parent.mkdir(parents=True, exist_ok=True)
-    run_logged(command, root.with_suffix(".log"), what=f"dataset {root}")
+    run_logged(command, root.with_name(root.name + ".log"), what=f"dataset {root}")
     return root
 
 
@@ -82,7 +82,7 @@ def ensure_checkpoint(task: str, sizes: Sizes, dataset: Path, policy_flags: dict
 
             shutil.rmtree(train_dir)  # an unfinished training starts again (lerobot-train wants a new folder)
         train_dir.parent.mkdir(parents=True, exist_ok=True)
-        run_logged(command, train_dir.with_suffix(".log"), what=f"training {train_dir}")
+        run_logged(command, train_dir.with_name(train_dir.name + ".log"), what=f"training {train_dir}")
     return checkpoint, command
 
 

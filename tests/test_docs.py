@@ -271,7 +271,12 @@ def test_train_and_eval_commands_parse(tmp_path: Path, monkeypatch: pytest.Monke
                                            train_config.policy.num_points)
     for command in evals:
         argv = command.argv
-        assert Path(flag_value(argv, "--policy.path")) == checkpoint, "eval loads another checkpoint than trained"
+        policy_path = flag_value(argv, "--policy.path")
+        if policy_path.startswith("checkpoints/"):  # a shipped checkpoint: it must be in the repository
+            assert (ROOT / policy_path / "config.json").exists(), f"README evaluates {policy_path}, not shipped"
+            argv = [f"--policy.path={ROOT / policy_path}" if a.startswith("--policy.path=") else a for a in argv]
+        else:
+            assert Path(policy_path) == checkpoint, "eval loads another checkpoint than trained"
         assert command.env.get("MUJOCO_GL") == "egl", f"lerobot-eval needs MUJOCO_GL=egl headless: {argv}"
         config = parse_lerobot_config(EvalPipelineConfig, argv, monkeypatch)
         assert config.env.num_points == config.policy.num_points, "--env.num_points differs from the checkpoint's"

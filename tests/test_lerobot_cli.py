@@ -75,10 +75,10 @@ def test_lerobot_train_then_from_pretrained(dataset_root: Path, tmp_path: Path) 
     assert set(loaded) == set(trained)
     for name, value in trained.items():
         assert torch.equal(loaded[name], value), name
-    # ... and training changed them: the FiLM projections of the policy head start at exactly zero.
+    # ... and training changed them: the policy head's residual projections q -> (dw, dmu) start at exactly zero.
     fresh = ScoutPolicy(policy.config).state_dict()
-    film = [name for name, value in fresh.items() if ".film." in name and not value.any()]
-    assert film and any(trained[name].any() for name in film), "lerobot-train did not update the saved weights"
+    zeroed = [name for name, value in fresh.items() if ".delta_" in name and not value.any()]
+    assert zeroed and any(trained[name].any() for name in zeroed), "lerobot-train did not update the saved weights"
     episode = generate_episodes(1, seed=5, num_points=NUM_POINTS, attempts=3)[0]
     with torch.inference_mode():
         actions = torch.stack([
