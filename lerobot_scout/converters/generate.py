@@ -59,9 +59,9 @@ MIN_FAILURE_DISTANCE_M = 0.05
 # land a few centimetres off; Pick Bar's success window is about +-1.8 cm).
 NEAR_MISS_STD_M = 0.03
 ON_OBJECT_FRACTION = 0.75
+ON_OBJECT_JITTER_M = 0.01
 DEFAULT_EXPERT_FRACTION = 0.1
 DEFAULT_NEAR_MISS_FRACTION = 0.3
-ON_OBJECT_JITTER_M = 0.01
 _MAX_REJECTIONS = 10_000
 # Fault injection for the tests: a worker process dies (os._exit) when it reaches this episode index.
 FAULT_EPISODE_ENV = "SCOUT_GENERATE_FAULT_EPISODE"
@@ -108,8 +108,8 @@ def near_miss_action(rng: np.random.Generator, low: np.ndarray, high: np.ndarray
 
 
 def generate_episode(index: int, task: str, seed: int, attempts: int, expert_fraction: float, num_points: int,
-                     point_noise_std_m: float | None, near_miss_fraction: float = 0.0,
-                     stop_at_success: bool = False) -> Episode:
+                     point_noise_std_m: float | None, near_miss_fraction: float = DEFAULT_NEAR_MISS_FRACTION,
+                     stop_at_success: bool = True) -> Episode:
     """Episode `index` of the dataset seeded by `seed` (depends on nothing else, e.g. not on the worker)."""
     env_sequence, action_sequence = np.random.SeedSequence(seed, spawn_key=(index,)).spawn(2)
     rng = np.random.default_rng(action_sequence)

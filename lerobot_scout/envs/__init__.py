@@ -27,7 +27,6 @@ TASKS: dict[str, tuple[str, str]] = {
 }
 
 
-
 def task_outcome_type(task: str) -> str:
     """"cloud" or "flow": what a `TASKS` task's outcome slot (`environment_state[1]`) holds (its class's
     `outcome_type`)."""
