@@ -10,7 +10,8 @@ with the harness's stock `lerobot-train` command (`training_command`) on the har
 evaluated by the harness's `evaluate` (LeRobot's vector env, exact counting) on the harness's held-out seeds,
 disjoint from every training seed. Resumable: a finished variant is `OUT/<task>/<variant>.json` (per-episode
 seeds, attempts, successes, the command and checkpoint hash) and is skipped on a rerun; datasets and trainings
-live under `outputs/ablation/` and are reused by the variants that share them.
+live under `outputs/ablation/<dataset variant>/` in the harness's layout and are reused by the variants that
+share them.
 """
 
 from __future__ import annotations
@@ -18,13 +19,14 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import json
-import os
+import shutil
 import sys
 import time
 from pathlib import Path
 
-from lerobot_scout.benchmark.harness import (Sizes, canonical_task, cli_path, evaluate, evaluation_seeds,
-                                             file_sha256, run_logged, training_command, versions)
+from lerobot_scout.benchmark.harness import (Sizes, canonical_task, dataset_path, evaluate, evaluation_seeds,
+                                             file_sha256, generate_command, run_logged, training_command, versions,
+                                             write_json_atomic)
 from lerobot_scout.benchmark.statistics import compare, mean_and_standard_error
 from lerobot_scout.envs import MAX_ATTEMPTS
 from lerobot_scout.headless import prepare_headless_run
@@ -47,40 +49,32 @@ VARIANTS: dict[str, tuple[str, dict[str, str], dict[str, str], dict]] = {
 WORK = Path("outputs/ablation")
 
 
-def dataset_root(task: str, dataset_flags: dict[str, str]) -> Path:
-    name = "defaults" if not dataset_flags else "_".join(f"{k.strip('-')}{v}" for k, v in sorted(dataset_flags.items()))
-    return WORK / "datasets" / task / name
+def variant_work_dir(dataset_flags: dict[str, str]) -> Path:
+    """A harness-style folder per dataset variant: its dataset is `<dir>/datasets/<task>` (`dataset_path`)."""
+    if not dataset_flags:
+        return WORK / "defaults"
+    return WORK / "_".join(f"{k.strip('-')}{v}".replace(".", "p") for k, v in sorted(dataset_flags.items()))
 
 
 def ensure_dataset(task: str, sizes: Sizes, dataset_flags: dict[str, str]) -> Path:
-    root = dataset_root(task, dataset_flags)
-    if (root / "meta" / "info.json").exists():
-        return root
-    flags = {"--expert-fraction": str(sizes.expert_fraction), "--near-miss-fraction": str(sizes.near_miss_fraction),
-             **dataset_flags}
-    command = [cli_path("scout-generate"), "--task", task, "--root", str(root), "--episodes",
-               str(sizes.dataset_episodes), "--attempts", str(sizes.attempts_per_episode), "--seed", str(sizes.seed),
-               "--num-points", str(sizes.num_points), "--workers", str(os.cpu_count() or 1)]
-    for flag, value in flags.items():
-        command += [flag] + ([value] if value else [])
+    out = variant_work_dir(dataset_flags)
+    root = dataset_path(out, task)
+    if (root / "meta" / "info.json").exists():  # scout-generate moves only a complete dataset into place
+        return out
+    extra = [part for flag, value in dataset_flags.items() for part in (flag, value) if part]
     root.parent.mkdir(parents=True, exist_ok=True)
-    run_logged(command, root.with_name(root.name + ".log"), what=f"dataset {root}")
-    return root
+    run_logged(generate_command(task, root, sizes, extra), root.with_name(root.name + ".log"),
+               what=f"dataset {root}")
+    return out
 
 
-def ensure_checkpoint(task: str, sizes: Sizes, dataset: Path, policy_flags: dict[str, str]) -> tuple[Path, list]:
-    name = "defaults" if not policy_flags else "_".join(f"{k}{v}" for k, v in sorted(policy_flags.items()))
-    train_dir = WORK / "train" / task / f"{dataset.name}__{name}"
+def ensure_checkpoint(task: str, sizes: Sizes, out: Path, policy_flags: dict[str, str]) -> tuple[Path, list]:
+    name = "defaults" if not policy_flags else "_".join(f"{k}{v}".replace(".", "p") for k, v in sorted(policy_flags.items()))
+    train_dir = out / "train" / task / name
     checkpoint = train_dir / "checkpoints" / "last" / "pretrained_model"
-    command = training_command(WORK, task, "scout", sizes, train_dir)
-    command = [f"--dataset.root={dataset}" if part.startswith("--dataset.root=") else part for part in command]
-    command = [part for part in command if not any(part.startswith(f"--policy.{k}=") for k in policy_flags)]
-    command += [f"--policy.{k}={v}" for k, v in policy_flags.items()]
+    command = training_command(out, task, "scout", sizes, train_dir, policy_overrides=policy_flags)
     if not (checkpoint / "model.safetensors").exists():
-        if train_dir.exists():
-            import shutil
-
-            shutil.rmtree(train_dir)  # an unfinished training starts again (lerobot-train wants a new folder)
+        shutil.rmtree(train_dir, ignore_errors=True)  # an unfinished training starts again (a new folder)
         train_dir.parent.mkdir(parents=True, exist_ok=True)
         run_logged(command, train_dir.with_name(train_dir.name + ".log"), what=f"training {train_dir}")
     return checkpoint, command
@@ -98,8 +92,7 @@ def run_variant(task: str, variant: str, sizes: Sizes, out: Path, defaults_check
         checkpoint = defaults_checkpoint
         command = [f"see {checkpoint / 'train_config.json'}"]
     else:
-        dataset = ensure_dataset(task, sizes, dataset_flags)
-        checkpoint, command = ensure_checkpoint(task, sizes, dataset, policy_flags)
+        checkpoint, command = ensure_checkpoint(task, sizes, ensure_dataset(task, sizes, dataset_flags), policy_flags)
     seeds = evaluation_seeds(sizes)
     result = evaluate(task, "scout", sizes, seeds, checkpoint, overrides or None, progress=True)
     result.update({"task": task, "variant": variant, "undoes": undoes, "dataset_flags": dataset_flags,
@@ -107,10 +100,7 @@ def run_variant(task: str, variant: str, sizes: Sizes, out: Path, defaults_check
                    "checkpoint": str(checkpoint), "checkpoint_sha256": file_sha256(checkpoint / "model.safetensors"),
                    "sizes": dataclasses.asdict(sizes), "versions": versions(),
                    "wall_seconds": time.perf_counter() - start})
-    result_file.parent.mkdir(parents=True, exist_ok=True)
-    partial = result_file.with_suffix(".partial")
-    partial.write_text(json.dumps(result, indent=1))
-    partial.replace(result_file)
+    write_json_atomic(result_file, result)
     return result
 
 

@@ -39,7 +39,8 @@ from tqdm.auto import tqdm
 from lerobot_scout.benchmark import training_log
 from lerobot_scout.converters.generate import DEFAULT_EXPERT_FRACTION, DEFAULT_NEAR_MISS_FRACTION
 from lerobot_scout.benchmark.harness import (BenchmarkError, CellFailed, Sizes, canonical_task, cli_path, evaluate,
-                                             evaluation_seeds, parse_train_step, run_logged)
+                                             evaluation_seeds, generate_command, parse_train_step, run_logged,
+                                             write_json_atomic)
 from lerobot_scout.benchmark.statistics import compare, mean_and_standard_error
 from lerobot_scout.envs import MAX_ATTEMPTS, TASKS
 from lerobot_scout.headless import prepare_headless_run
@@ -116,17 +117,18 @@ def main() -> None:
     dataset = workdir / "dataset"
     train_dir = workdir / "train"
     timings: dict[str, float] = {}
+    # The harness's sizes for the dataset and the evaluation (the same generator command, the same held-out seeds).
+    sizes = Sizes(dataset_episodes=args.episodes, attempts_per_episode=args.attempts,
+                  expert_fraction=args.expert_fraction, near_miss_fraction=args.near_miss_fraction,
+                  num_points=args.num_points, eval_episodes=args.eval_episodes, eval_batch_size=args.eval_batch_size,
+                  seed=args.seed)
     print(f"main job in {workdir}: {args.task}, {args.episodes} episodes x {args.attempts} attempts, "
           f"{args.steps} meta-training steps, {args.eval_episodes} eval episodes per variant")
 
     if (dataset / "meta" / "info.json").exists():  # scout-generate moves only a complete dataset into place
         print(f"\n== generate: kept the complete dataset in {dataset}")
     else:
-        run("generate", [cli_path("scout-generate"), "--task", args.task, "--root", str(dataset),
-                         "--episodes", str(args.episodes), "--attempts", str(args.attempts),
-                         "--expert-fraction", str(args.expert_fraction),
-                         "--near-miss-fraction", str(args.near_miss_fraction), "--seed", str(args.seed),
-                         "--num-points", str(args.num_points), "--workers", str(args.workers)],
+        run("generate", generate_command(args.task, dataset, sizes, ["--workers", str(args.workers)]),
             workdir / "generate.log", timings)
 
     checkpoint = train_dir / "checkpoints" / "last" / "pretrained_model"
@@ -146,8 +148,6 @@ def main() -> None:
             extra_env={"WANDB_MODE": "offline", "WANDB_SILENT": "true"})
         write_diagnostics(train_dir, workdir, args.steps // args.log_freq)
 
-    sizes = Sizes(num_points=args.num_points, dataset_episodes=args.episodes, eval_episodes=args.eval_episodes,
-                  eval_batch_size=args.eval_batch_size, seed=args.seed)
     seeds = evaluation_seeds(sizes)  # held out: none of them is a training episode's env seed
     results = {}
     for name, overrides in VARIANTS.items():
@@ -160,7 +160,7 @@ def main() -> None:
         print(f"\n== eval {name}: {len(seeds)} episodes, exact counting", flush=True)
         results[name] = evaluate(args.task, "scout", sizes, seeds, checkpoint, overrides, progress=True)
         timings[f"eval {name}"] = time.perf_counter() - start
-        write_json(finished, results[name])
+        write_json_atomic(finished, results[name])
         print(f"   done in {timings[f'eval {name}']:.0f} s", flush=True)
 
     adapted, frozen = (result["attempts"] for result in results.values())
@@ -169,7 +169,7 @@ def main() -> None:
                "variants": results, "mann_whitney": {"u": test.u_statistic, "p": test.p_value,
                                                       "p_superiority": test.p_superiority},
                "timings_s": timings}
-    write_json(workdir / RESULTS_FILE, summary)
+    write_json_atomic(workdir / RESULTS_FILE, summary)
     print(f"\nAttempts to success on {args.task} ({len(seeds)} episodes each, failures counted as {MAX_ATTEMPTS}):")
     print(readme_table(summary))
     print("\nStage timings (this invocation): " + ", ".join(f"{k} {v:.0f} s" for k, v in timings.items())
@@ -180,14 +180,6 @@ RESULTS_FILE = "results.json"
 JOB_FILE = "job.json"
 VARIANTS = {"SCOUT (adapted q)": None, "same checkpoint, q = q0": {"adapt_belief": False}}
 VARIANT_FILES = {"SCOUT (adapted q)": "adapted", "same checkpoint, q = q0": "q0"}
-
-
-def write_json(path: Path, data: dict) -> None:
-    """Whole or not at all: written aside, then renamed."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    partial = path.with_suffix(".partial")
-    partial.write_text(json.dumps(data, indent=1))
-    partial.replace(path)
 
 
 def start_or_resume(workdir: Path, settings: dict) -> None:
@@ -203,7 +195,7 @@ def start_or_resume(workdir: Path, settings: dict) -> None:
         return
     if workdir.exists() and any(workdir.iterdir()):
         raise ValueError(f"{workdir} exists and is not a main job folder (no {JOB_FILE}); use another --workdir")
-    write_json(job, settings)
+    write_json_atomic(job, settings)
 
 
 def write_diagnostics(train_dir: Path, workdir: Path, expected_rows: int) -> None:

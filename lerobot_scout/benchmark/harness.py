@@ -163,10 +163,11 @@ def open_benchmark_dir(out: Path, protocol: Protocol) -> None:
                                  "folder or the same settings, results are never mixed")
         return
     Path(out).mkdir(parents=True, exist_ok=True)
-    _write_json_atomic(manifest, wanted)
+    write_json_atomic(manifest, wanted)
 
 
-def _write_json_atomic(path: Path, payload: dict[str, Any]) -> None:
+def write_json_atomic(path: Path, payload: dict[str, Any]) -> None:
+    """Whole or not at all: written beside `path`, then renamed over it (an interrupt leaves no half file)."""
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_name(path.name + f".tmp{os.getpid()}")
     tmp.write_text(json.dumps(payload, indent=1))
@@ -212,13 +213,17 @@ def ensure_dataset(out: Path, task: str, sizes: Sizes) -> Path:
         shutil.rmtree(root)
     log = root.with_suffix(".log")
     log.parent.mkdir(parents=True, exist_ok=True)
-    command = [cli_path("scout-generate"), "--task", task, "--root", str(root),
-               "--episodes", str(sizes.dataset_episodes), "--attempts", str(sizes.attempts_per_episode),
-               "--expert-fraction", str(sizes.expert_fraction), "--near-miss-fraction", str(sizes.near_miss_fraction),
-               "--seed", str(sizes.seed),
-               "--num-points", str(sizes.num_points), "--workers", str(max(1, (os.cpu_count() or 1)))]
-    run_logged(command, log, what=f"dataset generation for {task}")
+    run_logged(generate_command(task, root, sizes), log, what=f"dataset generation for {task}")
     return root
+
+
+def generate_command(task: str, root: Path, sizes: Sizes, extra_flags: list[str] | None = None) -> list[str]:
+    """The `scout-generate` command of a task's dataset at these sizes; `extra_flags` come last (and win)."""
+    return [cli_path("scout-generate"), "--task", task, "--root", str(root),
+            "--episodes", str(sizes.dataset_episodes), "--attempts", str(sizes.attempts_per_episode),
+            "--expert-fraction", str(sizes.expert_fraction), "--near-miss-fraction", str(sizes.near_miss_fraction),
+            "--seed", str(sizes.seed), "--num-points", str(sizes.num_points),
+            "--workers", str(max(1, (os.cpu_count() or 1))), *(extra_flags or [])]
 
 
 class CellFailed(RuntimeError):
@@ -268,14 +273,20 @@ def _policy_config_fields(policy_type: str) -> set[str]:
     return {f.name for f in dataclasses.fields(PreTrainedConfig.get_choice_class(policy_type))}
 
 
-def training_command(out: Path, task: str, method: str, sizes: Sizes, train_dir: Path) -> list[str]:
-    """The stock `lerobot-train` command of a learned cell (options a policy type lacks are not passed)."""
+def training_command(out: Path, task: str, method: str, sizes: Sizes, train_dir: Path,
+                     policy_overrides: dict[str, str] | None = None) -> list[str]:
+    """The stock `lerobot-train` command of a learned cell (options a policy type lacks are not passed);
+    `policy_overrides` sets further `--policy.<field>` values (an ablation's)."""
     policy_type = METHODS[method]
     env_type = TASKS[task][1]
     fields = _policy_config_fields(policy_type)
     # outcome_type, num_components and the door's reconstruction weight come from the dataset (its
     # meta/info.json records the outcome kind and the task), as for any `lerobot-train` user.
     optional = {"preset": "cpu", "num_points": sizes.num_points, "history_length": sizes.history_length}
+    unknown = sorted(set(policy_overrides or {}) - fields)
+    if unknown:
+        raise BenchmarkError(f"policy type {policy_type!r} has no config field(s) {', '.join(unknown)}")
+    optional.update(policy_overrides or {})
     policy_args = [f"--policy.{key}={value}" for key, value in optional.items() if key in fields]
     return [cli_path("lerobot-train"), f"--policy.type={policy_type}", *policy_args, "--policy.device=cpu",
             "--policy.push_to_hub=false", f"--dataset.repo_id=local/{env_type}",
@@ -332,7 +343,7 @@ def train_cell(out: Path, task: str, method: str, sizes: Sizes, progress: bool =
     finally:
         if bar is not None:
             bar.close()
-    _write_json_atomic(train_dir / TRAINED_MARKER, {"command": command,
+    write_json_atomic(train_dir / TRAINED_MARKER, {"command": command,
                                                     "model_sha256": file_sha256(checkpoint / "model.safetensors")})
     return checkpoint
 
@@ -438,5 +449,5 @@ def run_cell(out: str | Path, task: str, method: str, sizes: Sizes, progress: bo
         cell["status"] = "failed"
         cell["error"] = str(error)
     cell["wall_seconds"] = time.perf_counter() - start
-    _write_json_atomic(cell_path(out, task, method), cell)
+    write_json_atomic(cell_path(out, task, method), cell)
     return cell
