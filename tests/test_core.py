@@ -214,3 +214,16 @@ def test_door_flow_tokens_carry_the_flow_alone() -> None:
     position_tokens, _ = encoder.position_tokenizer(points, groups=groups)
     moved_position_tokens, _ = encoder.position_tokenizer(shifted, groups=shifted_groups)
     assert not torch.allclose(position_tokens, moved_position_tokens)
+
+
+def test_inner_loss_is_the_papers_squared_norm() -> None:
+    """L_inner(q) = 1/T sum_t ||f(q, a_t, o_t) - E(o_t+1)||^2 over a row's valid attempts: summed over the latent
+    dims (a mean would divide the inner step by d_z; with it q barely moved in meta-training)."""
+    model = make_model()
+    history = random_history(model, batch=2, steps=4)
+    history.mask[1, 2:] = False  # row 1 has two valid attempts
+    belief = model.initial_beliefs(2)
+    predicted = model.dynamics(belief, history.prepared)
+    squared_norm = (predicted - history.target).square().sum(-1)
+    expected = torch.stack([squared_norm[0].mean(), squared_norm[1, :2].mean()])
+    assert torch.allclose(model.inner_loss(belief, history), expected, atol=1e-6)
