@@ -15,13 +15,12 @@ import json
 import time
 
 import torch
-from lerobot.configs.types import FeatureType
 from lerobot.datasets.factory import resolve_delta_timestamps
 from lerobot.datasets.lerobot_dataset import LeRobotDataset, LeRobotDatasetMetadata
-from lerobot.datasets.utils import dataset_to_policy_features
+from lerobot.policies.factory import make_policy
 
+import lerobot_scout  # noqa: F401  (registers the policy types)
 from lerobot_scout.policies.scout.configuration_scout import ScoutConfig
-from lerobot_scout.policies.scout.modeling_scout import ScoutPolicy
 
 
 def main() -> None:
@@ -34,13 +33,10 @@ def main() -> None:
     args = parser.parse_args()
     torch.manual_seed(args.seed)
     meta = LeRobotDatasetMetadata("local/probe", root=args.root)
-    features = dataset_to_policy_features(meta.features)
     config = ScoutConfig(device="cpu", num_points=meta.features["observation.environment_state"]["shape"][1],
                          **json.loads(args.overrides))
-    config.output_features = {k: f for k, f in features.items() if f.type is FeatureType.ACTION}
-    config.input_features = {k: f for k, f in features.items() if k not in config.output_features}
     dataset = LeRobotDataset("local/probe", root=args.root, delta_timestamps=resolve_delta_timestamps(config, meta))
-    policy = ScoutPolicy(config, dataset_meta=meta)
+    policy = make_policy(config, ds_meta=meta)  # as lerobot-train builds it: features and dataset defaults
     optimizer = torch.optim.AdamW(policy.parameters(), lr=config.optimizer_lr,
                                   weight_decay=config.optimizer_weight_decay)
     loader = torch.utils.data.DataLoader(dataset, batch_size=args.batch_size, shuffle=True, num_workers=1,
