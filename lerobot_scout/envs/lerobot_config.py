@@ -31,8 +31,23 @@ def contract_env_features(action_dim: int, num_points: int) -> tuple[dict[str, P
     return features, {ACTION: ACTION, "agent_pos": OBS_STATE, "environment_state": OBS_ENV_STATE}
 
 
+class ScoutGymEnvIds:
+    """What `make_env` needs to find a SCOUT env: this package and the gym id `lerobot_scout/<task>`; shared by
+    the simulated tasks' configs and the robot env config."""
+
+    task: str | None
+
+    @property
+    def package_name(self) -> str:
+        return "lerobot_scout"
+
+    @property
+    def gym_id(self) -> str:
+        return f"{NAMESPACE}/{self.task}"
+
+
 @dataclass
-class ScoutEnvConfig(EnvConfig):
+class ScoutEnvConfig(ScoutGymEnvIds, EnvConfig):
     """Shared by every SCOUT task; the registered subclasses only fix `task` and `action_dim`."""
 
     action_dim: ClassVar[int] = 3
@@ -46,14 +61,6 @@ class ScoutEnvConfig(EnvConfig):
     def __post_init__(self) -> None:
         # Derived from num_points / action_dim, so a CLI override of num_points keeps them consistent.
         self.features, self.features_map = contract_env_features(self.action_dim, self.num_points)
-
-    @property
-    def package_name(self) -> str:
-        return "lerobot_scout"
-
-    @property
-    def gym_id(self) -> str:
-        return f"{NAMESPACE}/{self.task}"
 
     @property
     def gym_kwargs(self) -> dict:

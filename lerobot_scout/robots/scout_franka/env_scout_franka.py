@@ -34,7 +34,7 @@ from lerobot.robots.utils import make_robot_from_config
 from lerobot_scout.benchmark.counting import EpisodeRecord
 from lerobot_scout.envs import NAMESPACE
 from lerobot_scout.envs.base import attempt_reward
-from lerobot_scout.envs.lerobot_config import contract_env_features
+from lerobot_scout.envs.lerobot_config import ScoutGymEnvIds, contract_env_features
 from lerobot_scout.robots.scout_franka.config_scout_franka import ScoutFrankaConfig
 
 GYM_TASK = "ScoutFranka-v0"
@@ -167,7 +167,7 @@ def read_attempt_log(log_dir: Path) -> list[EpisodeRecord]:
 
 @EnvConfig.register_subclass("scout_franka")
 @dataclass
-class ScoutFrankaEnvConfig(EnvConfig):
+class ScoutFrankaEnvConfig(ScoutGymEnvIds, EnvConfig):
     task: str | None = GYM_TASK
     fps: int = 4
     robot: ScoutFrankaConfig = field(default_factory=ScoutFrankaConfig)
@@ -178,14 +178,6 @@ class ScoutFrankaEnvConfig(EnvConfig):
 
     def __post_init__(self) -> None:
         self.features, self.features_map = contract_env_features(self.robot.action_dim, self.robot.num_points)
-
-    @property
-    def package_name(self) -> str:
-        return "lerobot_scout"
-
-    @property
-    def gym_id(self) -> str:
-        return f"{NAMESPACE}/{self.task}"
 
     @property
     def gym_kwargs(self) -> dict:
