@@ -23,8 +23,8 @@ import time
 from pathlib import Path
 
 from lerobot_scout.benchmark.harness import (FULL, METHODS, QUICK, BenchmarkError, CellFailed, Protocol,
-                                             canonical_task, cell_is_done, ensure_dataset, open_benchmark_dir,
-                                             parse_methods)
+                                             canonical_task, cell_is_done, ensure_dataset, ood_tasks,
+                                             open_benchmark_dir, parse_methods)
 from lerobot_scout.benchmark.launchers import LAUNCHERS, run_cells
 from lerobot_scout.envs import TASKS
 
@@ -48,7 +48,9 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--eval-batch-size", type=int, help="envs evaluated in parallel (one vector env)")
     parser.add_argument("--oracle-grid-size", type=int, help="candidates of the oracle's posterior grid")
     parser.add_argument("--seed", type=int, help="benchmark seed (datasets, training, evaluation seeds)")
-    parser.add_argument("--ood", action="store_true", help="OOD split (R1/R3/R5 train, R1..R5 report); not built yet")
+    parser.add_argument("--ood", action="store_true",
+                        help="OOD split: training data from segments R1/R3/R5 of the hidden range, evaluation on "
+                             "R1..R5 (Pick Bar, Push Bar, Slide Brick)")
     parser.add_argument("--checkpoint", action="append", default=[], metavar="TASK/METHOD=PATH",
                         help="evaluate this pretrained_model folder for the cell instead of training (repeatable)")
     parser.add_argument("--jobs", type=int, default=1, help="cells run in parallel in local processes")
@@ -108,9 +110,12 @@ def run(args: argparse.Namespace) -> int:
         return 0
     if args.out is None:
         raise BenchmarkError("--out DIR is required")
-    if args.ood:
-        raise BenchmarkError("--ood is not built yet: the tasks do not take a hidden-value range for generation")
     tasks = [canonical_task(name) for name in _csv(args.tasks)]
+    if args.ood and not args.report_only:
+        outside = [task for task in tasks if task not in ood_tasks()]
+        if outside:
+            raise BenchmarkError(f"--ood runs on {', '.join(ood_tasks())} (the tasks whose hidden value is drawn by "
+                                 f"segment), not {', '.join(outside)}")
     methods = parse_methods(_csv(args.methods))  # cells run in this order; the report lists them in METHODS order
     report_methods = sorted(methods, key=list(METHODS).index)
     if args.report_only:  # the folder's own protocol, whatever the size flags say

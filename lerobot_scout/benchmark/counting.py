@@ -99,9 +99,11 @@ def step_successes(info: dict[str, Any], finished: np.ndarray) -> np.ndarray:
 
 
 def rollout_attempts(env: gym.vector.VectorEnv, agent: Agent, seeds: Sequence[int],
-                     on_episode: Callable[[EpisodeRecord], None] | None = None) -> list[EpisodeRecord]:
+                     on_episode: Callable[[EpisodeRecord], None] | None = None,
+                     options: dict[str, Any] | None = None) -> list[EpisodeRecord]:
     """Evaluate `agent` on one episode per seed, `env.num_envs` episodes at a time; returns the records in seed
-    order. The last batch may be partial: its spare envs get the last seed again and are not recorded."""
+    order. The last batch may be partial: its spare envs get the last seed again and are not recorded. `options`
+    go to every batch's `env.reset` (the same for all its envs)."""
     seeds = [int(s) for s in seeds]
     num_envs = env.num_envs
     max_steps = int(env.call("_max_episode_steps")[0])
@@ -109,7 +111,7 @@ def rollout_attempts(env: gym.vector.VectorEnv, agent: Agent, seeds: Sequence[in
     for start in range(0, len(seeds), num_envs):
         batch = seeds[start:start + num_envs]
         padded = batch + [batch[-1]] * (num_envs - len(batch))
-        observation, info = env.reset(seed=padded)
+        observation, info = env.reset(seed=padded, options=options)
         batch_records = [EpisodeRecord(seed=s, hidden_param=hidden_param_of(info, i)) for i, s in enumerate(padded)]
         agent.reset(env, padded, observation, info)
         done = np.zeros(num_envs, dtype=bool)

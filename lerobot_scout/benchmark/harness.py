@@ -53,6 +53,10 @@ TRAINED_MARKER = "TRAINED.json"
 CELL_FORMAT = 1
 # Separates the evaluation seed stream from anything else drawn from the benchmark seed.
 _EVALUATION_STREAM = 0x5C0E7
+# The OOD split (paper, "Generalization to OOD Dynamics"): each hidden range cut into R1..R5, training data from
+# R1/R3/R5 only, evaluation on all five (R2/R4 held out).
+OOD_SEGMENT_COUNT = 5
+OOD_TRAINING_SEGMENTS = (1, 3, 5)
 
 
 class BenchmarkError(ValueError):
@@ -136,6 +140,26 @@ def evaluation_seeds(sizes: Sizes) -> list[int]:
     return seeds[:sizes.eval_episodes]
 
 
+def ood_tasks() -> list[str]:
+    """The tasks that can run the OOD split: those whose env draws its hidden value by segment (Pick Bar, Push Bar,
+    Slide Brick, the paper's three)."""
+    from gymnasium.envs.registration import load_env_creator
+
+    return [task for task, (entry_point, _) in TASKS.items() if load_env_creator(entry_point).supports_hidden_segments]
+
+
+def evaluation_segments(num_episodes: int) -> list[int]:
+    """The OOD segment (1..OOD_SEGMENT_COUNT) of each evaluation episode, in seed order: round robin, so every
+    segment gets `num_episodes / 5` of the held-out seeds."""
+    return [index % OOD_SEGMENT_COUNT + 1 for index in range(num_episodes)]
+
+
+def is_ood_folder(out: Path) -> bool:
+    """Whether DIR's protocol (`benchmark.json`) is the OOD split; its cells follow it wherever they run."""
+    manifest = Path(out) / "benchmark.json"
+    return manifest.exists() and bool(json.loads(manifest.read_text()).get("ood"))
+
+
 @dataclass
 class Protocol:
     """What DIR/benchmark.json pins: a folder is only ever filled with one protocol."""
@@ -213,7 +237,9 @@ def ensure_dataset(out: Path, task: str, sizes: Sizes) -> Path:
         shutil.rmtree(root)
     log = root.with_suffix(".log")
     log.parent.mkdir(parents=True, exist_ok=True)
-    run_logged(generate_command(task, root, sizes), log, what=f"dataset generation for {task}")
+    ood_flags = (["--hidden-segments", ",".join(map(str, OOD_TRAINING_SEGMENTS)), "--segment-count",
+                  str(OOD_SEGMENT_COUNT)] if is_ood_folder(out) else [])
+    run_logged(generate_command(task, root, sizes, ood_flags), log, what=f"dataset generation for {task}")
     return root
 
 
@@ -381,15 +407,18 @@ def make_agent(task: str, method: str, sizes: Sizes, checkpoint: Path | None,
 
 
 def evaluate(task: str, method: str, sizes: Sizes, seeds: list[int], checkpoint: Path | None = None,
-             config_overrides: dict[str, Any] | None = None, progress: bool = True) -> dict[str, Any]:
-    """Evaluate one method on the given seeds with exact counting; per-episode results."""
+             config_overrides: dict[str, Any] | None = None, progress: bool = True,
+             reset_options: dict[str, Any] | None = None) -> dict[str, Any]:
+    """Evaluate one method on the given seeds with exact counting; per-episode results. `reset_options` go to
+    every episode's reset (e.g. an OOD segment)."""
     num_envs = max(1, min(sizes.eval_batch_size, len(seeds)))
     env = make_vector_env(task, sizes, num_envs)
     agent = make_agent(task, method, sizes, checkpoint, config_overrides)
     bar = _bar(total=len(seeds), desc=f"  eval {task}/{method}", unit="ep", enabled=progress)
     start = time.perf_counter()
     try:
-        records = rollout_attempts(env, agent, seeds, on_episode=(lambda _: bar.update(1)) if bar else None)
+        records = rollout_attempts(env, agent, seeds, on_episode=(lambda _: bar.update(1)) if bar else None,
+                                   options=reset_options)
     finally:
         if bar is not None:
             bar.close()
@@ -401,6 +430,30 @@ def evaluate(task: str, method: str, sizes: Sizes, seeds: list[int], checkpoint:
               "hidden_params": [r.hidden_param for r in records], "eval_seconds": time.perf_counter() - start}
     if hasattr(agent, "seconds_per_attempt"):
         result["agent_seconds_per_attempt"] = agent.seconds_per_attempt
+    return result
+
+
+def evaluate_by_segment(task: str, method: str, sizes: Sizes, seeds: list[int], checkpoint: Path | None = None,
+                        config_overrides: dict[str, Any] | None = None, progress: bool = True) -> dict[str, Any]:
+    """`evaluate` on the OOD split: episode j in segment `evaluation_segments(...)[j]` (its reset draws the hidden
+    value there); the per-episode lists come back in seed order with a `segments` list beside them."""
+    segments = evaluation_segments(len(seeds))
+    per_episode: list[dict[str, Any] | None] = [None] * len(seeds)
+    eval_seconds, agent_costs = 0.0, []
+    for segment in sorted(set(segments)):
+        indices = [j for j, s in enumerate(segments) if s == segment]
+        part = evaluate(task, method, sizes, [seeds[j] for j in indices], checkpoint, config_overrides, progress,
+                        {"hidden_param_segment": (segment, OOD_SEGMENT_COUNT)})
+        eval_seconds += part["eval_seconds"]
+        if "agent_seconds_per_attempt" in part:
+            agent_costs.append(part["agent_seconds_per_attempt"])
+        for position, j in enumerate(indices):
+            per_episode[j] = {key: part[key][position] for key in ("seeds", "attempts", "successes", "hidden_params")}
+    result = {key: [episode[key] for episode in per_episode] for key in ("seeds", "attempts", "successes",
+                                                                        "hidden_params")}
+    result.update(segments=segments, segment_count=OOD_SEGMENT_COUNT, eval_seconds=eval_seconds)
+    if agent_costs:
+        result["agent_seconds_per_attempt"] = float(np.mean(agent_costs))
     return result
 
 
@@ -442,6 +495,10 @@ def run_cell(out: str | Path, task: str, method: str, sizes: Sizes, progress: bo
             cell.update(evaluate(task, method, sizes, seeds, checkpoint, {"eval_inner_steps": main_steps}, progress))
             cell["adaptation_steps"] = main_steps
             cell["variants"] = variants
+        elif is_ood_folder(out):
+            if task not in ood_tasks():
+                raise BenchmarkError(f"the OOD split runs on {', '.join(ood_tasks())} only, not {task}")
+            cell.update(evaluate_by_segment(task, method, sizes, seeds, checkpoint, None, progress))
         else:
             cell.update(evaluate(task, method, sizes, seeds, checkpoint, None, progress))
         cell["status"] = "done"

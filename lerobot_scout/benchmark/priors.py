@@ -1,7 +1,8 @@
 """The prior over each task's hidden value, given the visible instance: what the oracle may know.
 
-Continuous tasks: Pick Bar / Push Bar draw the CoM offset uniformly in +-`com_offset_limit_m(bar length)` (the
-bar length is visible); Slide Brick draws the friction uniformly in `FRICTION_RANGE`. Discrete tasks (Open Box,
+Continuous tasks say their own (`env.hidden_param_range()`, which their reset draws from): Pick Bar / Push Bar the
+CoM offset uniformly in +-`com_offset_limit_m(bar length)` (the bar length is visible); Slide Brick the friction
+uniformly in `FRICTION_RANGE`. Discrete tasks (Open Box,
 Turn Faucet, the door) draw a mode index uniformly.
 """
 
@@ -16,14 +17,8 @@ def hidden_range(env: Any) -> tuple[float, float] | np.ndarray:
     """(low, high) of a continuous hidden value for this instance, or the array of discrete mode values.
 
     `env` is the unwrapped task after `reset()` (the bar's length is part of the visible instance)."""
-    from lerobot_scout.envs.hidden_com_bar import HiddenComBarEnv, com_offset_limit_m
-    from lerobot_scout.envs.slide_brick import SlideBrickEnv
-
-    if isinstance(env, HiddenComBarEnv):
-        limit_m = com_offset_limit_m(env.bar_length_m)
-        return (-limit_m, limit_m)
-    if isinstance(env, SlideBrickEnv):
-        return tuple(float(v) for v in env.FRICTION_RANGE)
+    if hasattr(env, "hidden_param_range"):  # the continuous tasks say their own prior
+        return env.hidden_param_range()
     modes = getattr(env, "mode_names", None)
     if modes is None:
         from lerobot_scout.envs import ambiguous_door

@@ -8,6 +8,7 @@
   (`statistics.py`);
 - the door in Table 2 layout: success rate within the limit and mean attempts of the successful episodes, SCOUT
   with 1 and with 5 adaptation steps;
+- an OOD folder (`--ood`): mean attempts per hidden-range segment R1..R5, trained and held-out averages;
 - `bars.png` (mean +- s.e. per task and method) and `cdf.png` (attempts-to-success CDF per task).
 
 `readme_table(results)` renders the markdown table that the README shows, from `results.json`.
@@ -24,7 +25,8 @@ from typing import Any
 import numpy as np
 
 from lerobot_scout.benchmark import statistics
-from lerobot_scout.benchmark.harness import DOOR_ENV_TYPE, METHODS, read_cell
+from lerobot_scout.benchmark.harness import (DOOR_ENV_TYPE, METHODS, OOD_SEGMENT_COUNT, OOD_TRAINING_SEGMENTS,
+                                             read_cell)
 from lerobot_scout.envs import MAX_ATTEMPTS, TASKS
 
 REFERENCE_METHODS = ("expert", "oracle")
@@ -47,6 +49,15 @@ def _summary(attempts: list[int], successes: list[bool]) -> dict[str, Any]:
     return {"n": len(attempts), "mean_attempts": mean, "standard_error": error,
             "median_attempts": float(np.median(attempts)), "success_rate": float(np.mean(successes)),
             "mean_attempts_successful": float(np.mean(successful)) if successful else float("nan")}
+
+
+def _segment_summaries(cell: dict[str, Any]) -> dict[str, dict[str, Any]]:
+    summaries = {}
+    for segment in sorted(set(cell["segments"])):
+        picked = [j for j, s in enumerate(cell["segments"]) if s == segment]
+        summaries[f"R{segment}"] = _summary([cell["attempts"][j] for j in picked],
+                                            [cell["successes"][j] for j in picked])
+    return summaries
 
 
 def collect(out: Path, tasks: list[str], methods: list[str]) -> dict[str, Any]:
@@ -72,6 +83,8 @@ def collect(out: Path, tasks: list[str], methods: list[str]) -> dict[str, Any]:
                     entry[name] = _summary(variant["attempts"], variant["successes"])
                 if "adaptation_steps" in cell:
                     entry["adaptation_steps"] = cell["adaptation_steps"]
+                if "segments" in cell:  # the OOD split: one summary per segment R1..R5
+                    entry["segments"] = _segment_summaries(cell)
                 raw.setdefault(task, {})[method] = cell["attempts"]
             cells.setdefault(task, {})[method] = entry
     table_tasks = [t for t in tasks if not is_door(t)]
@@ -182,11 +195,44 @@ def door_markdown(results: dict[str, Any]) -> str:
     return "\n".join(lines)
 
 
+def ood_markdown(results: dict[str, Any]) -> str:
+    """The paper's held-out dynamics table: mean attempts per segment R1..R5, the average over the training
+    segments and over the held-out ones (means of the segment means, as the paper's Avg columns)."""
+    training = [f"R{s}" for s in OOD_TRAINING_SEGMENTS]
+    rows = []
+    for task in results["tasks"]:
+        for method in results["methods"]:
+            entry = results["cells"][task][method]
+            if entry.get("status") != "done" or "segments" not in entry:
+                continue
+            segments = entry["segments"]
+            names = sorted(segments, key=lambda name: int(name[1:]))
+
+            def average(group: list[str]) -> str:
+                return _fmt(float(np.mean([segments[n]["mean_attempts"] for n in group]))) if group else "-"
+
+            rows.append([task_label(task), METHOD_LABELS.get(method, method),
+                         *(f"{_fmt(segments[n]['mean_attempts'])} +- {_fmt(segments[n]['standard_error'])}"
+                           for n in names),
+                         average([n for n in names if n in training]),
+                         average([n for n in names if n not in training])])
+    if not rows:
+        return ""
+    names = [f"R{s}" for s in range(1, OOD_SEGMENT_COUNT + 1)]
+    trained = "/".join(training)
+    held = "/".join(n for n in names if n not in training)
+    lines = ["| Task | Method | " + " | ".join(f"{n} ({'trained' if n in training else 'held out'})" for n in names)
+             + f" | Avg {trained} | Avg {held} |", "|---" * (len(names) + 4) + "|"]
+    lines += ["| " + " | ".join(row) + " |" for row in rows]
+    return "\n".join(lines)
+
+
 def readme_table(results: dict[str, Any]) -> str:
-    """The README's results block: Table 1 layout, success within the limit and the door table."""
+    """The README's results block: Table 1 layout, success within the limit, the door table and (an OOD folder)
+    the held-out dynamics table."""
     parts = [table1_markdown(results),
              f"Success within {results['max_attempts']} attempts (%):\n\n" + success_markdown(results),
-             door_markdown(results)]
+             door_markdown(results), ood_markdown(results)]
     return "\n\n".join(p for p in parts if p)
 
 
@@ -268,6 +314,9 @@ def write_report(out: Path, tasks: list[str], methods: list[str]) -> dict[str, A
                         + comparisons_markdown(results))
     if door_markdown(results):
         sections.append("## Ambiguous door (Table 2 layout)\n\n" + door_markdown(results))
+    if ood_markdown(results):
+        sections.append("## Held-out dynamics ranges (OOD split; mean attempts +- s.e. per segment)\n\n"
+                        + ood_markdown(results))
     costs = [(t, m, e) for t in tasks for m, e in results["cells"][t].items() if e.get("agent_seconds_per_attempt")]
     if costs:
         sections.append("## Reference agent cost\n\n" + "\n".join(

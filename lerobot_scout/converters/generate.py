@@ -63,6 +63,7 @@ ON_OBJECT_JITTER_M = 0.01
 DEFAULT_EXPERT_FRACTION = 0.1
 DEFAULT_NEAR_MISS_FRACTION = 0.3
 _MAX_REJECTIONS = 10_000
+DEFAULT_SEGMENT_COUNT = 5  # the paper's OOD split cuts each hidden range into R1..R5
 # Fault injection for the tests: a worker process dies (os._exit) when it reaches this episode index.
 FAULT_EPISODE_ENV = "SCOUT_GENERATE_FAULT_EPISODE"
 # Episodes per task sent to a worker: a chunk is ~1 s of work at 10 attempts per episode, so load stays balanced and
@@ -109,12 +110,20 @@ def near_miss_action(rng: np.random.Generator, low: np.ndarray, high: np.ndarray
 
 def generate_episode(index: int, task: str, seed: int, attempts: int, expert_fraction: float, num_points: int,
                      point_noise_std_m: float | None, near_miss_fraction: float = DEFAULT_NEAR_MISS_FRACTION,
-                     stop_at_success: bool = True) -> Episode:
-    """Episode `index` of the dataset seeded by `seed` (depends on nothing else, e.g. not on the worker)."""
-    env_sequence, action_sequence = np.random.SeedSequence(seed, spawn_key=(index,)).spawn(2)
+                     stop_at_success: bool = True, hidden_segments: tuple[int, ...] | None = None,
+                     segment_count: int = DEFAULT_SEGMENT_COUNT) -> Episode:
+    """Episode `index` of the dataset seeded by `seed` (depends on nothing else, e.g. not on the worker).
+    `hidden_segments`: draw the hidden value from one of these segments (1-based, of `segment_count`) of the
+    prior, picked uniformly per episode from a third seed stream (the OOD split; the env and action streams, and
+    so every dataset made without segments, are unchanged)."""
+    env_sequence, action_sequence, segment_sequence = np.random.SeedSequence(seed, spawn_key=(index,)).spawn(3)
     rng = np.random.default_rng(action_sequence)
     env = _get_env(task, num_points, point_noise_std_m)
-    observation, info = env.reset(seed=int(env_sequence.generate_state(1)[0]))
+    options = None
+    if hidden_segments:
+        segment = int(np.random.default_rng(segment_sequence).choice(hidden_segments))
+        options = {"hidden_param_segment": (segment, segment_count)}
+    observation, info = env.reset(seed=int(env_sequence.generate_state(1)[0]), options=options)
     action_dim = env.action_space.shape[0]
     environment_state = np.empty((attempts, 2, num_points, 3), np.float32)
     state = np.empty((attempts, action_dim + 1), np.float32)
@@ -224,14 +233,33 @@ def _check_int(name: str, value: object, low: int, high: int | None = None, why:
         raise InputError(f"{name} must be an integer {bounds}{reason}, got {value!r}")
 
 
+def check_hidden_segments(task: str, segments: tuple[int, ...], count: int) -> tuple[int, ...]:
+    """The OOD segments of a generation, checked: the task must draw its hidden value by segment, and each
+    segment must be one of 1..count."""
+    from gymnasium.envs.registration import load_env_creator
+
+    _check_int("segment_count", count, 1)
+    if not load_env_creator(TASKS[task][0]).supports_hidden_segments:
+        supported = [t for t, (entry, _) in TASKS.items() if load_env_creator(entry).supports_hidden_segments]
+        raise InputError(f"hidden_segments: task {task} draws no hidden value by segment; tasks that do: "
+                         f"{', '.join(supported)}")
+    segments = tuple(segments)
+    for segment in segments:
+        _check_int("hidden_segments", segment, 1, count, f"segments are numbered R1..R{count}")
+    return tuple(sorted(set(segments)))
+
+
 def generate_dataset(task: str, root: Path, num_episodes: int, attempts_per_episode: int = 10,
                      expert_fraction: float = DEFAULT_EXPERT_FRACTION, seed: int = 0, num_points: int = 1200,
                      workers: int | None = None, repo_id: str | None = None, point_noise_std_m: float | None = None,
                      progress: bool = True, near_miss_fraction: float = DEFAULT_NEAR_MISS_FRACTION,
-                     stop_at_success: bool = True) -> Path:
+                     stop_at_success: bool = True, hidden_segments: tuple[int, ...] | None = None,
+                     segment_count: int = DEFAULT_SEGMENT_COUNT) -> Path:
     """Simulate `num_episodes` episodes of `task` (a `TASKS` key such as "PickBar-v1") and write them as a
     LeRobotDataset at `root` (which must not exist); returns `root`. `workers=1` runs in this process.
-    `attempts_per_episode` is the longest episode (with `stop_at_success`, episodes end at their first success)."""
+    `attempts_per_episode` is the longest episode (with `stop_at_success`, episodes end at their first success).
+    `hidden_segments` (e.g. (1, 3, 5) of `segment_count` 5): hidden values only from those segments of the prior
+    (the OOD split; tasks with `supports_hidden_segments`), recorded as `meta/info.json["scout_hidden_segments"]`."""
     if task not in TASKS:
         raise InputError(f"unknown task {task!r}; choose one of {sorted(TASKS)}")
     _check_int("num_episodes", num_episodes, 1)
@@ -245,18 +273,22 @@ def generate_dataset(task: str, root: Path, num_episodes: int, attempts_per_epis
     if point_noise_std_m is not None and not 0.0 <= point_noise_std_m < math.inf:
         raise InputError(f"point_noise_std_m must be a finite standard deviation >= 0 (metres), "
                          f"got {point_noise_std_m}")
+    extra_info = {}
+    if hidden_segments:
+        hidden_segments = check_hidden_segments(task, hidden_segments, segment_count)
+        extra_info["scout_hidden_segments"] = {"segments": list(hidden_segments), "count": segment_count}
     root = check_new_root(root)
     workers = (os.cpu_count() or 1) if workers is None else workers
     _check_int("workers", workers, 1)
     repo_id = repo_id or f"local/{TASKS[task][1]}"  # the LeRobot env type, as the main job and the benchmark use
     args = (task, seed, attempts_per_episode, expert_fraction, num_points, point_noise_std_m, near_miss_fraction,
-            stop_at_success)
+            stop_at_success, hidden_segments or None, segment_count)
 
     def write(episodes: Iterator[Episode]) -> Path:
         first = next(episodes)  # the dataset's features need A, which the first episode tells
         return write_dataset(itertools.chain([first], episodes), root, repo_id, num_points, first.action.shape[1],
                              fps=DEFAULT_FPS, total=num_episodes, progress=progress, env_id=f"{NAMESPACE}/{task}",
-                             outcome_type=task_outcome_type(task))
+                             outcome_type=task_outcome_type(task), extra_info=extra_info)
 
     if workers == 1:
         return write(generate_episode(index, *args) for index in range(num_episodes))
@@ -277,6 +309,15 @@ def generate_dataset(task: str, root: Path, num_episodes: int, attempts_per_epis
         executor.shutdown(wait=True, cancel_futures=True)
 
 
+def _parse_segments(text: str | None) -> tuple[int, ...] | None:
+    if text is None:
+        return None
+    try:
+        return tuple(int(part) for part in text.split(","))
+    except ValueError:
+        raise InputError(f"--hidden-segments expects comma-separated segment numbers such as 1,3,5, got {text!r}")
+
+
 def main() -> None:
     parser = OneLineArgumentParser(prog="scout-generate",
                                    description="Generate a SCOUT meta-training LeRobotDataset from a MuJoCo task.")
@@ -293,6 +334,10 @@ def main() -> None:
     parser.add_argument("--keep-frames-after-success", action="store_true",
                         help="fixed-length episodes: keep attempting after a success (default: an episode ends "
                              "at its first success, as at test time)")
+    parser.add_argument("--hidden-segments", default=None, metavar="I,J,...",
+                        help="OOD split: hidden values only from these segments (1-based) of the prior cut into "
+                             "--segment-count equal ones, e.g. 1,3,5 (Pick Bar, Push Bar, Slide Brick)")
+    parser.add_argument("--segment-count", type=int, default=DEFAULT_SEGMENT_COUNT)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--num-points", type=int, default=1200)
     parser.add_argument("--point-noise-std-m", type=float, default=None,
@@ -313,7 +358,9 @@ def main() -> None:
         root = generate_dataset(args.task, args.root, args.episodes, args.attempts, args.expert_fraction,
                                 args.seed, args.num_points, args.workers, args.repo_id, args.point_noise_std_m,
                                 near_miss_fraction=args.near_miss_fraction,
-                                stop_at_success=not args.keep_frames_after_success)
+                                stop_at_success=not args.keep_frames_after_success,
+                                hidden_segments=_parse_segments(args.hidden_segments),
+                                segment_count=args.segment_count)
         print(f"wrote {args.episodes} episodes of at most {args.attempts} attempts to {root}")
         if args.push_to_hub:
             push_dataset(root, args.repo_id)

@@ -109,13 +109,15 @@ def _close_writers(dataset) -> None:
 
 def write_dataset(episodes: Iterable[Episode], root: Path, repo_id: str, num_points: int, action_dim: int,
                   fps: int = DEFAULT_FPS, robot_type: str = "scout_sim", total: int | None = None,
-                  progress: bool = True, env_id: str | None = None, outcome_type: str = "cloud") -> Path:
+                  progress: bool = True, env_id: str | None = None, outcome_type: str = "cloud",
+                  extra_info: dict | None = None) -> Path:
     """Validate and write every episode; returns `root`. Nothing is left at `root` (or aside) on error.
     `env_id` (the gymnasium id the episodes came from, e.g. "lerobot_scout/PickBar-v1") is recorded as
     `meta/info.json["scout_env_id"]`, so a dataset names the task version it was simulated with.
     `outcome_type` ("cloud": `environment_state[1]` is the post-action cloud; "flow": it is the per-point flow of
     the previous scene, the door) is recorded as `meta/info.json["scout_outcome_type"]`: the policies take their
-    `outcome_type` from it and refuse a contradicting one."""
+    `outcome_type` from it and refuse a contradicting one. `extra_info` adds further `scout_*` keys to
+    `meta/info.json` (e.g. the generator's OOD segments)."""
     from lerobot.datasets.lerobot_dataset import LeRobotDataset
 
     if outcome_type not in OUTCOME_TYPES:
@@ -158,6 +160,7 @@ def write_dataset(episodes: Iterable[Episode], root: Path, repo_id: str, num_poi
         info["scout_outcome_type"] = outcome_type
         if env_id is not None:
             info["scout_env_id"] = env_id
+        info.update(extra_info or {})
         info_path.write_text(json.dumps(info, indent=4))
         staging.rename(root)
     except BaseException:

@@ -242,6 +242,9 @@ class AttemptEnv(gym.Env):
     # What `environment_state[1]` holds: "cloud" (the post-action object cloud) or "flow" (per-point flow of the
     # previous scene, the door). Datasets record it (`meta/info.json["scout_outcome_type"]`) and policies read it.
     outcome_type: str = "cloud"
+    # True (continuous tasks with a `hidden_param_range()`): reset reads `options["hidden_param_segment"]` (the OOD
+    # split; see `hidden_value_in_segment`).
+    supports_hidden_segments: bool = False
     cloud_camera_names: tuple[str, ...] = ("cloud",)
     cloud_width_px: int = 320
     cloud_height_px: int = 240
@@ -567,6 +570,36 @@ class AttemptEnv(gym.Env):
         (a finite number; each task checks its own range)."""
         value = options.get("hidden_param")
         return None if value is None else require_finite('reset option "hidden_param"', value)
+
+    @staticmethod
+    def hidden_segment_option(options: dict[str, Any]) -> tuple[int, int] | None:
+        """The `options={"hidden_param_segment": (i, n)}` reset convention of the OOD split (the paper's
+        "Generalization to OOD Dynamics"): the hidden value comes from segment R_i (1-based) of the prior range cut
+        into n equal, ordered segments. Only tasks with `supports_hidden_segments` read it."""
+        value = options.get("hidden_param_segment")
+        if value is None:
+            return None
+        try:
+            index, count = (int(v) for v in value)
+        except (TypeError, ValueError):
+            raise ValueError(f'reset option "hidden_param_segment": expected (i, n) with 1 <= i <= n, got {value!r}')
+        if not 1 <= index <= count:
+            raise ValueError(f'reset option "hidden_param_segment": expected (i, n) with 1 <= i <= n, got {value!r}')
+        if options.get("hidden_param") is not None:
+            raise ValueError('reset options "hidden_param" and "hidden_param_segment" both given: the first fixes '
+                             "the hidden value, the second draws it from a segment; give one")
+        return index, count
+
+    @classmethod
+    def hidden_value_in_segment(cls, options: dict[str, Any], drawn: float, low: float, high: float) -> float:
+        """`drawn` (uniform on [low, high], from the env's seeded generator) mapped affinely into the segment the
+        reset options ask for, or `drawn` itself without one: a seed keeps its visible scene in every segment."""
+        segment = cls.hidden_segment_option(options)
+        if segment is None:
+            return drawn
+        index, count = segment
+        width = (high - low) / count
+        return low + width * (index - 1) + (drawn - low) / count
 
     # ------------------------------------------------------------------ internals
 

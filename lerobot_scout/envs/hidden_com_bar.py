@@ -34,6 +34,7 @@ class HiddenComBarEnv(AttemptEnv):
     the bar's local +x end) and a weld-dragged hand; subclasses add the attempt and its success test."""
 
     asset_file: str = ""
+    supports_hidden_segments = True  # OOD segments of the CoM offset, as a fraction of the bar's limit
     bar_length_range_m = (0.4, 0.8)
     bar_width_range_m = (0.02, 0.05)
     bar_mass_kg = 0.4  # the same for every bar, so an outcome reveals the CoM rather than the mass
@@ -60,16 +61,21 @@ class HiddenComBarEnv(AttemptEnv):
 
     # ------------------------------------------------------------------ AttemptEnv hooks
 
+    def hidden_param_range(self) -> tuple[float, float]:
+        """The uniform prior of the CoM offset for this bar (its length is visible): +-`com_offset_limit_m`."""
+        limit_m = com_offset_limit_m(self.bar_length_m)
+        return -limit_m, limit_m
+
     def _sample_instance(self, options: dict[str, Any]) -> float:
         rng = self.np_random
         self.bar_length_m = float(rng.uniform(*self.bar_length_range_m))
         self.bar_width_m = float(rng.uniform(*self.bar_width_range_m))
         self.bar_yaw_rad = float(rng.uniform(*self.bar_yaw_range_rad))
         self.bar_centre_m = rng.uniform(-self.bar_centre_range_m, self.bar_centre_range_m, size=2)
-        limit_m = com_offset_limit_m(self.bar_length_m)
+        low_m, limit_m = self.hidden_param_range()
         com_offset_m = self.hidden_param_option(options)
-        if com_offset_m is None:
-            return float(rng.uniform(-limit_m, limit_m))
+        if com_offset_m is None:  # the prior, or one OOD segment of it (normalised by this bar's limit)
+            return self.hidden_value_in_segment(options, float(rng.uniform(low_m, limit_m)), low_m, limit_m)
         if abs(com_offset_m) > limit_m:
             raise ValueError(
                 f'reset option "hidden_param" (CoM offset) must be within +-{limit_m:.3f} m for this bar, '

@@ -34,6 +34,7 @@ GRAVITY_M_S2 = 9.81
 class SlideBrickEnv(AttemptEnv):
     """Slide a brick of hidden friction into a fixed target zone (see the module docstring)."""
 
+    supports_hidden_segments = True  # OOD segments of FRICTION_RANGE
     cloud_hidden_geom_groups = (2,)  # the hand (group 2) never occludes the brick in the point cloud
     cloud_width_px, cloud_height_px = 400, 300  # the brick shows >= 1265 pixels anywhere on its course
 
@@ -81,12 +82,17 @@ class SlideBrickEnv(AttemptEnv):
 
     # ------------------------------------------------------------------ hooks
 
+    def hidden_param_range(self) -> tuple[float, float]:
+        """The uniform prior of the friction coefficient (the same for every instance)."""
+        return float(self.FRICTION_RANGE[0]), float(self.FRICTION_RANGE[1])
+
     def _sample_instance(self, options: dict[str, Any]) -> float:
         # Draw every value even when the friction is fixed, so a seed gives the same visible scene for any friction.
         friction = float(self.np_random.uniform(*self.FRICTION_RANGE))
         self._brick_start_m = np.array(
             [self.np_random.uniform(*self.BRICK_START_X_RANGE_M), self.np_random.uniform(*self.BRICK_START_Y_RANGE_M)]
         )
+        friction = self.hidden_value_in_segment(options, friction, *self.hidden_param_range())
         fixed = self.hidden_param_option(options)
         if fixed is not None and not 0.0 < fixed <= self.MAX_FRICTION:
             raise ValueError(
