@@ -45,7 +45,13 @@ VARIANTS: dict[str, tuple[str, dict[str, str], dict[str, str], dict]] = {
                  {"--expert-fraction": "0.3", "--near-miss-fraction": "0", "--keep-frames-after-success": ""},
                  {}, {}),
     "argmax": ("sampling at test time: the heaviest component instead", {}, {}, {"action_selection": "argmax"}),
+    # Not undoing a change but trying one that may close the gap further (issue 13, "what else").
+    "learned_inner_lr": ("(tried) a learned step size per belief dim (Meta-SGD) instead of one alpha", {},
+                         {"learn_inner_lr": "true"}, {}),
+    "train_steps_3000": ("(tried) 3000 lerobot-train steps instead of 1000", {}, {}, {}),
 }
+# Variants that change the training length (lerobot-train --steps), not a policy flag.
+TRAINING_STEPS = {"train_steps_3000": 3000}
 WORK = Path("outputs/ablation")
 
 
@@ -70,6 +76,8 @@ def ensure_dataset(task: str, sizes: Sizes, dataset_flags: dict[str, str]) -> Pa
 
 def ensure_checkpoint(task: str, sizes: Sizes, out: Path, policy_flags: dict[str, str]) -> tuple[Path, list]:
     name = "defaults" if not policy_flags else "_".join(f"{k}{v}".replace(".", "p") for k, v in sorted(policy_flags.items()))
+    if sizes.train_steps != Sizes().train_steps:
+        name += f"_steps{sizes.train_steps}"
     train_dir = out / "train" / task / name
     checkpoint = train_dir / "checkpoints" / "last" / "pretrained_model"
     command = training_command(out, task, "scout", sizes, train_dir, policy_overrides=policy_flags)
@@ -85,8 +93,10 @@ def run_variant(task: str, variant: str, sizes: Sizes, out: Path, defaults_check
     if result_file.exists():
         return json.loads(result_file.read_text())
     undoes, dataset_flags, policy_flags, overrides = VARIANTS[variant]
+    if variant in TRAINING_STEPS:  # the evaluation seeds do not depend on the training length
+        sizes = dataclasses.replace(sizes, train_steps=TRAINING_STEPS[variant])
     start = time.perf_counter()
-    if defaults_checkpoint is not None and not dataset_flags and not policy_flags:
+    if defaults_checkpoint is not None and not dataset_flags and not policy_flags and variant not in TRAINING_STEPS:
         # A checkpoint trained at the defaults elsewhere (the main job's: same dataset sizes and seed, same
         # training settings); the command that trained it is its own train_config.json.
         checkpoint = defaults_checkpoint

@@ -136,6 +136,23 @@ def test_rows_of_the_inner_loop_are_independent() -> None:
     assert torch.equal(unchanged, model.initial_beliefs(3))
 
 
+def test_learned_inner_step_sizes_scale_each_belief_dim_and_are_meta_trained() -> None:
+    model = make_model(inner_lr=0.5, learn_inner_lr=True)
+    history = random_history(model)
+    assert torch.allclose(model.log_inner_lr.exp(), torch.full((model.hp.belief_dim,), 0.5))
+    at_start, _ = model.adapt(history, steps=1, create_graph=False)
+    fixed, _ = make_model(inner_lr=0.5).adapt(history, steps=1, create_graph=False)
+    assert torch.allclose(at_start, fixed, atol=1e-6)  # starts as the fixed alpha
+    with torch.no_grad():
+        model.log_inner_lr[0] += math.log(2.0)  # dim 0 steps twice as far, the others as before
+    scaled, _ = model.adapt(history, steps=1, create_graph=False)
+    q0 = model.initial_beliefs(3)
+    assert torch.allclose(scaled[:, 0] - q0[:, 0], 2 * (at_start[:, 0] - q0[:, 0]), atol=1e-6)
+    assert torch.allclose(scaled[:, 1:], at_start[:, 1:], atol=1e-6)
+    grads = meta_gradients(model, first_order=False)
+    assert grads["log_inner_lr"] is not None and grads["log_inner_lr"].abs().sum() > 0
+
+
 def meta_gradients(model: ScoutModel, first_order: bool) -> dict[str, torch.Tensor]:
     g = torch.Generator().manual_seed(3)
     scenes = torch.rand(2, 3, SMALL_POINTS, 3, generator=g) * 0.3

@@ -14,6 +14,7 @@
 from __future__ import annotations
 
 import contextlib
+import math
 from dataclasses import dataclass
 from typing import Protocol
 
@@ -46,6 +47,7 @@ class ScoutHyperparams(Protocol):
     gmm_position_std_m: float
     gmm_direction_std: float
     inner_lr: float
+    learn_inner_lr: bool
     outcome_type: str
     reconstruction_weight: float
     decoder_hidden_dim: int
@@ -260,6 +262,9 @@ class ScoutModel(PointCloudGMM):
         use_decoder = hp.outcome_type == "flow" and hp.reconstruction_weight > 0
         self.flow_decoder = FlowDecoder(hp) if use_decoder else None
         self.initial_belief = nn.Parameter(torch.zeros(hp.belief_dim))  # q0
+        # Meta-SGD: one learned inner step size per belief dim (log scale, starting at inner_lr); None: inner_lr.
+        self.log_inner_lr = (nn.Parameter(torch.full((hp.belief_dim,), math.log(hp.inner_lr)))
+                             if hp.learn_inner_lr else None)
 
     # -- encoders ---------------------------------------------------------------------------------------
     def encode_outcome(self, scene_points: Tensor, outcome: Tensor) -> Tensor:
@@ -281,6 +286,10 @@ class ScoutModel(PointCloudGMM):
         mask = history.mask.to(error.dtype)
         return (error * mask).sum(-1) / mask.sum(-1).clamp(min=1.0)
 
+    def inner_step_size(self) -> Tensor | float:
+        """alpha: the fixed `inner_lr`, or (with `learn_inner_lr`) a learned step size per belief dim (d_q,)."""
+        return self.hp.inner_lr if self.log_inner_lr is None else self.log_inner_lr.exp()
+
     def adapt(self, history: AttemptHistory, steps: int, create_graph: bool) -> tuple[Tensor, list[Tensor]]:
         """k gradient steps on q from q0; returns q_k (B, d_q) and L_inner before each step and after the last.
 
@@ -295,7 +304,7 @@ class ScoutModel(PointCloudGMM):
             loss = self.inner_loss(belief, history)
             losses.append(loss.detach())
             (grad,) = torch.autograd.grad(loss.sum(), belief, create_graph=create_graph)
-            belief = belief - self.hp.inner_lr * grad
+            belief = belief - self.inner_step_size() * grad
         with torch.no_grad():
             losses.append(self.inner_loss(belief, history))
         return belief, losses

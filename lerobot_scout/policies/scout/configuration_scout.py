@@ -26,6 +26,8 @@ class ScoutConfig(AttemptPolicyConfig):
         inner_steps: inner-loop steps during meta-training. eval_inner_steps: steps in `select_action`
             (None: the same as `inner_steps`; more steps than trained with can overshoot).
         inner_lr: alpha, the inner-loop step size on q (finite, in (0, 1e3]).
+        learn_inner_lr: learn one step size per belief dim, starting at `inner_lr` (Meta-SGD; not in the
+            paper, which uses one fixed alpha).
         first_order: drop the second-order terms of the inner loop in meta-training (cheaper). E then gets no
             gradient from the outer NLL; f learns only from the auxiliary dynamics term below (when
             `dynamics_loss_weight > 0`), and E from the reconstruction loss if enabled.
@@ -47,6 +49,7 @@ class ScoutConfig(AttemptPolicyConfig):
     inner_steps: int | None = None
     eval_inner_steps: int | None = None
     inner_lr: float = 1.0
+    learn_inner_lr: bool = False
     first_order: bool = False
     dynamics_loss_weight: float = 0.0
     adapt_belief: bool = True
