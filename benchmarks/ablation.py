@@ -25,8 +25,8 @@ import time
 from pathlib import Path
 
 from lerobot_scout.benchmark.harness import (Sizes, canonical_task, dataset_path, evaluate, evaluation_seeds,
-                                             file_sha256, generate_command, run_logged, training_command, versions,
-                                             write_json_atomic)
+                                             file_sha256, generate_command, run_logged, training_command,
+                                             validation_seeds, versions, write_json_atomic)
 from lerobot_scout.benchmark.statistics import compare, mean_and_standard_error
 from lerobot_scout.envs import MAX_ATTEMPTS
 from lerobot_scout.headless import prepare_headless_run
@@ -88,7 +88,8 @@ def ensure_checkpoint(task: str, sizes: Sizes, out: Path, policy_flags: dict[str
     return checkpoint, command
 
 
-def run_variant(task: str, variant: str, sizes: Sizes, out: Path, defaults_checkpoint: Path | None = None) -> dict:
+def run_variant(task: str, variant: str, sizes: Sizes, out: Path, defaults_checkpoint: Path | None = None,
+                seeds_kind: str = "evaluation") -> dict:
     result_file = out / task / f"{variant}.json"
     if result_file.exists():
         return json.loads(result_file.read_text())
@@ -103,9 +104,10 @@ def run_variant(task: str, variant: str, sizes: Sizes, out: Path, defaults_check
         command = [f"see {checkpoint / 'train_config.json'}"]
     else:
         checkpoint, command = ensure_checkpoint(task, sizes, ensure_dataset(task, sizes, dataset_flags), policy_flags)
-    seeds = evaluation_seeds(sizes)
+    seeds = validation_seeds(sizes) if seeds_kind == "validation" else evaluation_seeds(sizes)
     result = evaluate(task, "scout", sizes, seeds, checkpoint, overrides or None, progress=True)
-    result.update({"task": task, "variant": variant, "undoes": undoes, "dataset_flags": dataset_flags,
+    result.update({"task": task, "variant": variant, "seeds_kind": seeds_kind, "undoes": undoes,
+                   "dataset_flags": dataset_flags,
                    "policy_flags": policy_flags, "eval_overrides": overrides, "train_command": command,
                    "checkpoint": str(checkpoint), "checkpoint_sha256": file_sha256(checkpoint / "model.safetensors"),
                    "sizes": dataclasses.asdict(sizes), "versions": versions(),
@@ -139,6 +141,9 @@ def main() -> None:
     parser.add_argument("--out", type=Path, default=Path("benchmarks/results/ablation"))
     parser.add_argument("--eval-episodes", type=int, default=200)
     parser.add_argument("--table", type=Path, metavar="OUT", help="print the table of OUT's finished variants")
+    parser.add_argument("--seeds", choices=("evaluation", "validation"), default="evaluation",
+                        help="the harness's held-out evaluation seeds, or its validation seeds (disjoint from them: "
+                             "for choosing a setting without fitting it to the reported figures; use another --out)")
     parser.add_argument("--defaults-checkpoint", type=Path, default=None,
                         help="a pretrained_model trained at the defaults (e.g. the main job's): the variants that "
                              "change no data or training flag evaluate it instead of training again")
@@ -155,7 +160,7 @@ def main() -> None:
     sizes = Sizes(eval_episodes=args.eval_episodes)
     for variant in variants:
         print(f"== {task} / {variant}: {VARIANTS[variant][0]}", flush=True)
-        result = run_variant(task, variant, sizes, args.out, args.defaults_checkpoint)
+        result = run_variant(task, variant, sizes, args.out, args.defaults_checkpoint, args.seeds)
         mean, error = mean_and_standard_error(result["attempts"])
         print(f"   {mean:.2f} +- {error:.2f} attempts over {len(result['attempts'])} episodes "
               f"(failures count {MAX_ATTEMPTS})", flush=True)

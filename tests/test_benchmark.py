@@ -90,6 +90,17 @@ def test_evaluation_seeds_are_disjoint_from_training_seeds(monkeypatch) -> None:
     assert len(redrawn) == len(set(redrawn)) == 400 and not set(redrawn) & set(seeds[::2])
 
 
+def test_validation_seeds_are_disjoint_from_evaluation_and_training_seeds(monkeypatch) -> None:
+    sizes = Sizes(seed=0, dataset_episodes=50, eval_episodes=100)
+    validation = harness.validation_seeds(sizes)
+    assert len(validation) == len(set(validation)) == 100
+    assert not set(validation) & set(evaluation_seeds(sizes)) and not set(validation) & training_env_seeds(0, 50)
+    # Forced collisions: half of the validation candidates are evaluation seeds, and they are redrawn.
+    monkeypatch.setattr(harness, "evaluation_seeds", lambda sizes: validation[::2])
+    redrawn = harness.validation_seeds(sizes)
+    assert len(redrawn) == 100 and not set(redrawn) & set(validation[::2])
+
+
 def test_interrupted_run_resumes_without_redoing_finished_cells(tmp_path: Path, monkeypatch) -> None:
     out = tmp_path / "bench"
     real_run_cell = launchers.run_cell

@@ -53,6 +53,7 @@ TRAINED_MARKER = "TRAINED.json"
 CELL_FORMAT = 1
 # Separates the evaluation seed stream from anything else drawn from the benchmark seed.
 _EVALUATION_STREAM = 0x5C0E7
+_VALIDATION_STREAM = 0x5C0E8
 # The OOD split (paper, "Generalization to OOD Dynamics"): each hidden range cut into R1..R5, training data from
 # R1/R3/R5 only, evaluation on all five (R2/R4 held out).
 OOD_SEGMENT_COUNT = 5
@@ -127,17 +128,28 @@ def training_env_seeds(seed: int, num_episodes: int) -> set[int]:
     return seeds
 
 
-def evaluation_seeds(sizes: Sizes) -> list[int]:
-    """`eval_episodes` held-out env seeds, the same for every task and method, none of them a training seed."""
-    excluded = training_env_seeds(sizes.seed, sizes.dataset_episodes)
-    sequence = np.random.SeedSequence([sizes.seed, _EVALUATION_STREAM])
+def _held_out_seeds(seed: int, stream: int, count: int, excluded: set[int]) -> list[int]:
+    sequence = np.random.SeedSequence([seed, stream])
     seeds: list[int] = []
     drawn = 0
-    while len(seeds) < sizes.eval_episodes:
-        batch = sequence.generate_state(sizes.eval_episodes + drawn + 16)[drawn:]
+    while len(seeds) < count:
+        batch = sequence.generate_state(count + drawn + 16)[drawn:]
         drawn += len(batch)
         seeds.extend(int(s) for s in batch if int(s) not in excluded and int(s) not in seeds)
-    return seeds[:sizes.eval_episodes]
+    return seeds[:count]
+
+
+def evaluation_seeds(sizes: Sizes) -> list[int]:
+    """`eval_episodes` held-out env seeds, the same for every task and method, none of them a training seed."""
+    return _held_out_seeds(sizes.seed, _EVALUATION_STREAM, sizes.eval_episodes,
+                           training_env_seeds(sizes.seed, sizes.dataset_episodes))
+
+
+def validation_seeds(sizes: Sizes) -> list[int]:
+    """`eval_episodes` env seeds for choosing settings (e.g. a test-time option), disjoint from the training
+    seeds and from `evaluation_seeds`, so that a choice made on them is not fitted to the reported figures."""
+    excluded = training_env_seeds(sizes.seed, sizes.dataset_episodes) | set(evaluation_seeds(sizes))
+    return _held_out_seeds(sizes.seed, _VALIDATION_STREAM, sizes.eval_episodes, excluded)
 
 
 def ood_tasks() -> list[str]:
