@@ -11,7 +11,8 @@ evaluated by the harness's `evaluate` (LeRobot's vector env, exact counting) on 
 disjoint from every training seed. Resumable: a finished variant is `OUT/<task>/<variant>.json` (per-episode
 seeds, attempts, successes, the command and checkpoint hash) and is skipped on a rerun; datasets and trainings
 live under `outputs/ablation/<dataset variant>/` in the harness's layout and are reused by the variants that
-share them.
+share them. `--seeds validation` evaluates on the harness's validation seeds instead (disjoint from the evaluation
+and training seeds): a test-time setting chosen there is not fitted to the reported figures.
 """
 
 from __future__ import annotations

@@ -4,6 +4,7 @@ the dataset, the inference window equal to the trained one, and tokens that cove
 from __future__ import annotations
 
 import json
+from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
@@ -53,6 +54,33 @@ def test_first_frame_is_never_the_expert() -> None:
     for e in episodes:
         assert e.length == 2 and not e.success[0] and e.success[1]
         assert np.linalg.norm(executed_actions(e)[0, :3] - e.action[0, :3]) >= generate.MIN_FAILURE_DISTANCE_M
+
+
+def test_door_data_keeps_opening_once_the_mode_is_found() -> None:
+    """With the door's generation flags (`TASK_DATASET_FLAGS`), every attempt after the first expert one is the
+    expert again (continue fraction 1 here), so episodes reach the half-open doors of a test-time episode and end
+    open; without it the expert comes back only at the base rate."""
+    from lerobot_scout.benchmark.harness import TASK_DATASET_FLAGS, Sizes, generate_command
+
+    door = "AmbiguousDoor-v1"
+    command = generate_command(door, Path("unused"), Sizes())
+    assert command[-len(TASK_DATASET_FLAGS[door]):] == TASK_DATASET_FLAGS[door]  # after the sizes' flags: they win
+    assert command[len(command) - 1 - command[::-1].index("--attempts") + 1] == "20"  # the last --attempts
+
+    def expert_streak(continue_fraction: float) -> tuple[list[bool], list[bool]]:
+        after_first, opened = [], []
+        for index in range(3):
+            e = generate_episode(index, door, 0, 20, 0.3, 32, None, continue_fraction=continue_fraction)
+            is_expert = np.isclose(executed_actions(e), e.action[:-1], atol=1e-4).all(axis=-1)
+            first = int(np.argmax(is_expert)) if is_expert.any() else len(is_expert)
+            after_first.extend(is_expert[first + 1:])
+            opened.append(bool(e.success[-1]))
+        return after_first, opened
+
+    after_first, opened = expert_streak(1.0)
+    assert after_first and all(after_first) and all(opened)
+    after_first, _ = expert_streak(0.0)
+    assert not all(after_first)
 
 
 def test_fixed_length_episodes_stay_available() -> None:

@@ -255,13 +255,24 @@ def ensure_dataset(out: Path, task: str, sizes: Sizes) -> Path:
     return root
 
 
+# Generation flags of one task over the sizes' (they come after them, so they win). The door keeps its state and
+# opens over ~10 expert attempts (docs/tasks.md): its episodes are 20 attempts long (the test-time limit), the mode
+# is found sooner (expert fraction 0.3) and, once found, the expert keeps opening (continue fraction 0.9), so the
+# data shows the half-open doors a test-time episode reaches; with the ISE settings (10 attempts, expert 0.1) they
+# were missing and SCOUT opened 45 % of the doors (benchmarks/results/full, stop 8).
+TASK_DATASET_FLAGS: dict[str, list[str]] = {
+    "AmbiguousDoor-v1": ["--attempts", "20", "--expert-fraction", "0.3", "--continue-fraction", "0.9"],
+}
+
+
 def generate_command(task: str, root: Path, sizes: Sizes, extra_flags: list[str] | None = None) -> list[str]:
-    """The `scout-generate` command of a task's dataset at these sizes; `extra_flags` come last (and win)."""
+    """The `scout-generate` command of a task's dataset at these sizes, then the task's own flags
+    (`TASK_DATASET_FLAGS`); `extra_flags` come last (and win)."""
     return [cli_path("scout-generate"), "--task", task, "--root", str(root),
             "--episodes", str(sizes.dataset_episodes), "--attempts", str(sizes.attempts_per_episode),
             "--expert-fraction", str(sizes.expert_fraction), "--near-miss-fraction", str(sizes.near_miss_fraction),
             "--seed", str(sizes.seed), "--num-points", str(sizes.num_points),
-            "--workers", str(max(1, (os.cpu_count() or 1))), *(extra_flags or [])]
+            "--workers", str(max(1, (os.cpu_count() or 1))), *TASK_DATASET_FLAGS.get(task, []), *(extra_flags or [])]
 
 
 class CellFailed(RuntimeError):

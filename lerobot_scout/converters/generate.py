@@ -111,11 +111,13 @@ def near_miss_action(rng: np.random.Generator, low: np.ndarray, high: np.ndarray
 def generate_episode(index: int, task: str, seed: int, attempts: int, expert_fraction: float, num_points: int,
                      point_noise_std_m: float | None, near_miss_fraction: float = DEFAULT_NEAR_MISS_FRACTION,
                      stop_at_success: bool = True, hidden_segments: tuple[int, ...] | None = None,
-                     segment_count: int = DEFAULT_SEGMENT_COUNT) -> Episode:
+                     segment_count: int = DEFAULT_SEGMENT_COUNT, continue_fraction: float = 0.0) -> Episode:
     """Episode `index` of the dataset seeded by `seed` (depends on nothing else, e.g. not on the worker).
     `hidden_segments`: draw the hidden value from one of these segments (1-based, of `segment_count`) of the
     prior, picked uniformly per episode from a third seed stream (the OOD split; the env and action streams, and
-    so every dataset made without segments, are unchanged)."""
+    so every dataset made without segments, are unchanged). `continue_fraction`: once the expert has been executed
+    in the episode, each later attempt is the expert again with this probability (else drawn as usual): a task
+    that keeps its state (the door) then shows the steps after the mode is found, as a test-time episode does."""
     env_sequence, action_sequence, segment_sequence = np.random.SeedSequence(seed, spawn_key=(index,)).spawn(3)
     rng = np.random.default_rng(action_sequence)
     env = _get_env(task, num_points, point_noise_std_m)
@@ -133,13 +135,17 @@ def generate_episode(index: int, task: str, seed: int, attempts: int, expert_fra
     hidden_param = np.empty(attempts, np.float32)
     low, high = env.action_space.low, env.action_space.high
     length = attempts
+    expert_executed = False
     for t in range(attempts):
         environment_state[t] = observation["environment_state"]
         state[t] = observation["agent_pos"]
         action[t] = env.expert_action()
         use_expert, use_near_miss = rng.random() < expert_fraction, rng.random() < near_miss_fraction
+        if continue_fraction > 0.0 and expert_executed:  # a draw only then: other datasets keep their stream
+            use_expert = use_expert or rng.random() < continue_fraction
         if t > 0 and use_expert:
             executed = action[t]
+            expert_executed = True
         elif t > 0 and use_near_miss:
             executed = near_miss_action(rng, low, high, action[t])
         else:
@@ -254,12 +260,13 @@ def generate_dataset(task: str, root: Path, num_episodes: int, attempts_per_epis
                      workers: int | None = None, repo_id: str | None = None, point_noise_std_m: float | None = None,
                      progress: bool = True, near_miss_fraction: float = DEFAULT_NEAR_MISS_FRACTION,
                      stop_at_success: bool = True, hidden_segments: tuple[int, ...] | None = None,
-                     segment_count: int = DEFAULT_SEGMENT_COUNT) -> Path:
+                     segment_count: int = DEFAULT_SEGMENT_COUNT, continue_fraction: float = 0.0) -> Path:
     """Simulate `num_episodes` episodes of `task` (a `TASKS` key such as "PickBar-v1") and write them as a
     LeRobotDataset at `root` (which must not exist); returns `root`. `workers=1` runs in this process.
     `attempts_per_episode` is the longest episode (with `stop_at_success`, episodes end at their first success).
     `hidden_segments` (e.g. (1, 3, 5) of `segment_count` 5): hidden values only from those segments of the prior
-    (the OOD split; tasks with `supports_hidden_segments`), recorded as `meta/info.json["scout_hidden_segments"]`."""
+    (the OOD split; tasks with `supports_hidden_segments`), recorded as `meta/info.json["scout_hidden_segments"]`.
+    `continue_fraction`: see `generate_episode`."""
     if task not in TASKS:
         raise InputError(f"unknown task {task!r}; choose one of {sorted(TASKS)}")
     _check_int("num_episodes", num_episodes, 1)
@@ -267,7 +274,8 @@ def generate_dataset(task: str, root: Path, num_episodes: int, attempts_per_epis
                "an attempt history needs two frames")
     _check_int("num_points", num_points, 1, MAX_POINTS)
     _check_int("seed", seed, 0)
-    for name, value in (("expert_fraction", expert_fraction), ("near_miss_fraction", near_miss_fraction)):
+    for name, value in (("expert_fraction", expert_fraction), ("near_miss_fraction", near_miss_fraction),
+                        ("continue_fraction", continue_fraction)):
         if not 0.0 <= value <= 1.0:  # also refuses NaN
             raise InputError(f"{name} must be a probability in [0, 1], got {value}")
     if point_noise_std_m is not None and not 0.0 <= point_noise_std_m < math.inf:
@@ -282,7 +290,7 @@ def generate_dataset(task: str, root: Path, num_episodes: int, attempts_per_epis
     _check_int("workers", workers, 1)
     repo_id = repo_id or f"local/{TASKS[task][1]}"  # the LeRobot env type, as the main job and the benchmark use
     args = (task, seed, attempts_per_episode, expert_fraction, num_points, point_noise_std_m, near_miss_fraction,
-            stop_at_success, hidden_segments or None, segment_count)
+            stop_at_success, hidden_segments or None, segment_count, continue_fraction)
 
     def write(episodes: Iterator[Episode]) -> Path:
         first = next(episodes)  # the dataset's features need A, which the first episode tells
@@ -331,6 +339,9 @@ def main() -> None:
     parser.add_argument("--near-miss-fraction", type=float, default=DEFAULT_NEAR_MISS_FRACTION,
                         help=f"probability a non-expert attempt after the first is a near miss (expert + "
                              f"{NEAR_MISS_STD_M} m noise)")
+    parser.add_argument("--continue-fraction", type=float, default=0.0,
+                        help="probability that an attempt after the episode's first expert attempt is the expert "
+                             "again (tasks that keep their state, e.g. the door: the steps after the mode is found)")
     parser.add_argument("--keep-frames-after-success", action="store_true",
                         help="fixed-length episodes: keep attempting after a success (default: an episode ends "
                              "at its first success, as at test time)")
@@ -360,7 +371,7 @@ def main() -> None:
                                 near_miss_fraction=args.near_miss_fraction,
                                 stop_at_success=not args.keep_frames_after_success,
                                 hidden_segments=_parse_segments(args.hidden_segments),
-                                segment_count=args.segment_count)
+                                segment_count=args.segment_count, continue_fraction=args.continue_fraction)
         print(f"wrote {args.episodes} episodes of at most {args.attempts} attempts to {root}")
         if args.push_to_hub:
             push_dataset(root, args.repo_id)
