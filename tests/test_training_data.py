@@ -118,13 +118,24 @@ def test_policy_refuses_an_outcome_kind_that_contradicts_the_dataset(tmp_path) -
         ScoutPolicy(small_config(num_points=16, outcome_type="cloud"), dataset_meta=meta)
 
 
-@pytest.mark.parametrize("task,components", [("OpenBox-v1", 2), ("TurnFaucet-v1", 2), ("PickBar-v1", 4)])
-def test_binary_tasks_get_two_components(tmp_path, task: str, components: int) -> None:
+@pytest.mark.parametrize("task,components,selection", [("OpenBox-v1", 2, "argmax"), ("TurnFaucet-v1", 2, "argmax"),
+                                                        ("PickBar-v1", 4, "sample")])
+def test_binary_tasks_get_two_components(tmp_path, task: str, components: int, selection: str) -> None:
     meta = written_meta(tmp_path, "cloud", f"{NAMESPACE}/{task}")
     policy = ScoutPolicy(small_config(num_points=16), dataset_meta=meta)
     assert policy.config.num_components == components
     assert policy.model.policy.delta_weight.out_features == components
     assert policy.config.reconstruction_weight == 0.0 and policy.model.flow_decoder is None
+    # SCOUT acts with the heaviest component on the binary tasks (chosen on validation seeds); a value given
+    # wins, and the baselines always sample (the paper's baselines draw their mixture every attempt).
+    assert policy.config.action_selection == selection
+    given = ScoutPolicy(small_config(num_points=16, action_selection="sample"), dataset_meta=meta)
+    assert given.config.action_selection == "sample"
+    from lerobot_scout.policies.raw_gmm.configuration_raw_gmm import ScoutRawGmmConfig
+
+    baseline = ScoutRawGmmConfig(num_points=16, num_groups=4)
+    baseline.resolve_dataset_defaults(json.loads((meta.root / "meta" / "info.json").read_text()))
+    assert baseline.action_selection == "sample"
 
 
 def test_inference_window_defaults_to_the_trained_history() -> None:

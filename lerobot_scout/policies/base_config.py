@@ -57,6 +57,12 @@ POSITIVE_INTS = ("num_points", "history_length", "inference_history_length", "d_
                  "num_components", "group_size")
 
 
+def dataset_task_name(info: dict | None) -> str:
+    """The task of a dataset's `meta/info.json` ("scout_env_id", e.g. "lerobot_scout/OpenBox-v1" -> "OpenBox");
+    "" when it records none."""
+    return str((info or {}).get("scout_env_id", "")).rsplit("/", 1)[-1].rsplit("-v", 1)[0]
+
+
 def check_float_field(name: str, value: object) -> None:
     """Refuse a non-finite or out-of-range float field, naming it, its range and the value given."""
     if isinstance(value, bool) or not isinstance(value, (int, float)):
@@ -97,7 +103,8 @@ class AttemptPolicyConfig(PreTrainedConfig):
             (Open Box, Turn Faucet), 4 otherwise (Appendix A.2), see `resolve_dataset_defaults`.
         gmm_position_std_m, gmm_direction_std: the fixed standard deviations of the mixture components.
         action_selection: "sample" a component by weight, or "argmax" the heaviest one; the action is the
-            component's mean. Sampling uses torch's global RNG, which `lerobot-eval` seeds.
+            component's mean. Sampling uses torch's global RNG, which `lerobot-eval` seeds. None: "sample"
+            (SCOUT: "argmax" on the binary tasks, see `ScoutConfig.resolve_dataset_defaults`).
         outcome_type: "cloud" (post-action point cloud) or "flow" (per-point flow of the previous scene, door);
             None: what the dataset records (`meta/info.json["scout_outcome_type"]`), "cloud" without a dataset.
             A value that contradicts the dataset is refused.
@@ -121,7 +128,7 @@ class AttemptPolicyConfig(PreTrainedConfig):
     num_components: int | None = None
     gmm_position_std_m: float = 0.02
     gmm_direction_std: float = 0.25
-    action_selection: str = "sample"
+    action_selection: str | None = None
     outcome_type: str | None = None
 
     optimizer_lr: float = 1e-3
@@ -149,7 +156,7 @@ class AttemptPolicyConfig(PreTrainedConfig):
             self.group_size = min(self.num_points, max(MIN_GROUP_SIZE, math.ceil(2 * self.num_points / self.num_groups)))
         elif self.group_size is None:
             self.group_size = MIN_GROUP_SIZE  # unused with one token per point
-        if self.action_selection not in ACTION_SELECTIONS:
+        if self.action_selection is not None and self.action_selection not in ACTION_SELECTIONS:
             raise ValueError(f"action_selection must be one of {ACTION_SELECTIONS}, got {self.action_selection!r}")
         if self.inference_history_length is None:
             self.inference_history_length = self.history_length
@@ -185,8 +192,9 @@ class AttemptPolicyConfig(PreTrainedConfig):
                              f"records scout_outcome_type={recorded!r}; leave --policy.outcome_type unset to "
                              f"take the dataset's")
         if self.num_components is None:
-            task = str(info.get("scout_env_id", "")).rsplit("/", 1)[-1].rsplit("-v", 1)[0]
-            self.num_components = BINARY_TASK_NUM_COMPONENTS.get(task, DEFAULT_NUM_COMPONENTS)
+            self.num_components = BINARY_TASK_NUM_COMPONENTS.get(dataset_task_name(info), DEFAULT_NUM_COMPONENTS)
+        if self.action_selection is None:
+            self.action_selection = "sample"
 
     # -- LeRobot hooks ----------------------------------------------------------------------------------
     @property

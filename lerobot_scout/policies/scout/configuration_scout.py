@@ -7,7 +7,8 @@ from dataclasses import dataclass
 from lerobot.configs.policies import PreTrainedConfig
 
 from lerobot_scout.core.model import OUTCOME_TYPES
-from lerobot_scout.policies.base_config import ACTION_SELECTIONS, PRESETS, AttemptPolicyConfig, check_float_field
+from lerobot_scout.policies.base_config import (ACTION_SELECTIONS, BINARY_TASK_NUM_COMPONENTS, PRESETS,
+                                               AttemptPolicyConfig, check_float_field, dataset_task_name)
 
 __all__ = ["ACTION_SELECTIONS", "OUTCOME_TYPES", "PRESETS", "ScoutConfig"]
 
@@ -69,7 +70,12 @@ class ScoutConfig(AttemptPolicyConfig):
 
     def resolve_dataset_defaults(self, info: dict | None) -> None:
         """Also `reconstruction_weight`: the paper's lambda = 1 for flow outcomes (without it the door's encoder
-        collapses, Appendix A.4), 0 for clouds."""
+        collapses, Appendix A.4), 0 for clouds; and `action_selection`: "argmax" on the binary tasks (two modes:
+        after a failure the belief moves to the other one, and sampling spends attempts on light components;
+        Turn Faucet on the harness's validation seeds: 1.41 +- 0.03 attempts with argmax, 1.58 +- 0.08 sampling,
+        benchmarks/results/ablation_validation), "sample" elsewhere (Pick Bar: argmax repeats a wrong grasp)."""
+        if self.action_selection is None and dataset_task_name(info) in BINARY_TASK_NUM_COMPONENTS:
+            self.action_selection = "argmax"
         super().resolve_dataset_defaults(info)
         if self.reconstruction_weight is None:
             self.reconstruction_weight = 1.0 if self.outcome_type == "flow" else 0.0
