@@ -27,7 +27,7 @@ from pathlib import Path
 
 from lerobot_scout.benchmark.harness import (Sizes, canonical_task, dataset_path, evaluate, evaluation_seeds,
                                              file_sha256, generate_command, run_logged, training_command,
-                                             validation_seeds, versions, write_json_atomic)
+                                             training_env_seeds, validation_seeds, versions, write_json_atomic)
 from lerobot_scout.benchmark.statistics import compare, mean_and_standard_error
 from lerobot_scout.envs import MAX_ATTEMPTS
 from lerobot_scout.headless import prepare_headless_run
@@ -50,6 +50,8 @@ VARIANTS: dict[str, tuple[str, dict[str, str], dict[str, str], dict]] = {
     "learned_inner_lr": ("(tried) a learned step size per belief dim (Meta-SGD) instead of one alpha", {},
                          {"learn_inner_lr": "true"}, {}),
     "train_steps_3000": ("(tried) 3000 lerobot-train steps instead of 1000", {}, {}, {}),
+    "dagger": ("(tried) a DAgger round: + 300 expert-labelled episodes of the defaults checkpoint's own attempts",
+               {"--policy": "{defaults_checkpoint}", "--policy-episodes": "300"}, {}, {}),
 }
 # Variants that change the training length (lerobot-train --steps), not a policy flag.
 TRAINING_STEPS = {"train_steps_3000": 3000}
@@ -57,10 +59,24 @@ WORK = Path("outputs/ablation")
 
 
 def variant_work_dir(dataset_flags: dict[str, str]) -> Path:
-    """A harness-style folder per dataset variant: its dataset is `<dir>/datasets/<task>` (`dataset_path`)."""
+    """A harness-style folder per dataset variant: its dataset is `<dir>/datasets/<task>` (`dataset_path`). A
+    checkpoint in the flags (DAgger) is named by its hash, so another checkpoint never reuses the dataset."""
     if not dataset_flags:
         return WORK / "defaults"
-    return WORK / "_".join(f"{k.strip('-')}{v}".replace(".", "p") for k, v in sorted(dataset_flags.items()))
+
+    def part(flag: str, value: str) -> str:
+        if flag == "--policy":
+            return "policy" + file_sha256(Path(value) / "model.safetensors")[:8]
+        return f"{flag.strip('-')}{value}".replace(".", "p")
+
+    return WORK / "_".join(part(k, v) for k, v in sorted(dataset_flags.items()))
+
+
+def resolve_dataset_flags(dataset_flags: dict[str, str], defaults_checkpoint: Path | None) -> dict[str, str]:
+    """The variant's flags with `{defaults_checkpoint}` filled in (DAgger acts with the defaults checkpoint)."""
+    if any("{defaults_checkpoint}" in value for value in dataset_flags.values()) and defaults_checkpoint is None:
+        raise SystemExit("ablation.py: this variant rolls out the defaults checkpoint: give --defaults-checkpoint")
+    return {k: v.replace("{defaults_checkpoint}", str(defaults_checkpoint)) for k, v in dataset_flags.items()}
 
 
 def ensure_dataset(task: str, sizes: Sizes, dataset_flags: dict[str, str]) -> Path:
@@ -95,6 +111,7 @@ def run_variant(task: str, variant: str, sizes: Sizes, out: Path, defaults_check
     if result_file.exists():
         return json.loads(result_file.read_text())
     undoes, dataset_flags, policy_flags, overrides = VARIANTS[variant]
+    dataset_flags = resolve_dataset_flags(dataset_flags, defaults_checkpoint)
     if variant in TRAINING_STEPS:  # the evaluation seeds do not depend on the training length
         sizes = dataclasses.replace(sizes, train_steps=TRAINING_STEPS[variant])
     start = time.perf_counter()
@@ -106,6 +123,10 @@ def run_variant(task: str, variant: str, sizes: Sizes, out: Path, defaults_check
     else:
         checkpoint, command = ensure_checkpoint(task, sizes, ensure_dataset(task, sizes, dataset_flags), policy_flags)
     seeds = validation_seeds(sizes) if seeds_kind == "validation" else evaluation_seeds(sizes)
+    extra_episodes = int(dataset_flags.get("--policy-episodes", 0))  # on-policy episodes after the scripted ones
+    overlap = set(seeds) & training_env_seeds(sizes.seed, sizes.dataset_episodes + extra_episodes)
+    if overlap:
+        raise SystemExit(f"ablation.py: evaluation seeds {sorted(overlap)} are training episodes' env seeds")
     result = evaluate(task, "scout", sizes, seeds, checkpoint, overrides or None, progress=True)
     result.update({"task": task, "variant": variant, "seeds_kind": seeds_kind, "undoes": undoes,
                    "dataset_flags": dataset_flags,

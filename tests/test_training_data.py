@@ -83,6 +83,39 @@ def test_door_data_keeps_opening_once_the_mode_is_found() -> None:
     assert not all(after_first)
 
 
+def test_dagger_episodes_are_the_policys_attempts_labelled_by_the_expert(tmp_path) -> None:
+    """`--policy CHECKPOINT --policy-episodes N`: after the scripted episodes come episodes the shipped Pick Bar
+    checkpoint acts in (its own misses in the history), every frame labelled with the expert action, on the env
+    seeds of the next episode indices (which the harness's evaluation seeds avoid)."""
+    from lerobot.datasets.lerobot_dataset import LeRobotDataset
+
+    from lerobot_scout.benchmark.harness import training_env_seeds
+    from lerobot_scout.converters.generate import episode_env_seed
+    from lerobot_scout.converters.rollout_format import InputError
+
+    root = generate_dataset(PICK_BAR, tmp_path / "dagger", num_episodes=1, attempts_per_episode=3, num_points=256,
+                            workers=1, progress=False, seed=4, policy_checkpoint=Path("checkpoints/pick_bar"),
+                            policy_episodes=2)
+    info = json.loads((root / "meta" / "info.json").read_text())
+    assert info["scout_on_policy"]["episodes_asked"] == 2 and info["scout_on_policy"]["first_index"] == 1
+    frames = LeRobotDataset("local/x", root=root).hf_dataset.with_format("numpy")
+    episode_index = np.asarray(frames["episode_index"]).ravel()
+    on_policy = episode_index >= 1
+    assert on_policy.any()
+    env = gym.make(f"{NAMESPACE}/{PICK_BAR}", num_points=64).unwrapped
+    for index in sorted(set(episode_index[on_policy])):
+        rows = np.flatnonzero(episode_index == index)
+        labels = np.asarray(frames["action"])[rows]
+        executed = np.asarray(frames["observation.state"])[rows][1:, :-1]  # the next frame records the action
+        env.reset(seed=episode_env_seed(4, int(index)))
+        assert np.allclose(labels[0], env.expert_action(), atol=1e-5)  # the expert's label on that seed's scene
+        assert not np.allclose(executed, labels[:-1], atol=1e-3)  # ... but the policy's own attempts
+    env.close()
+    assert episode_env_seed(4, 2) in training_env_seeds(4, 3)
+    with pytest.raises(InputError, match="policy_episodes > 0 needs policy_checkpoint"):
+        generate_dataset(PICK_BAR, tmp_path / "x", num_episodes=1, policy_episodes=2)
+
+
 def test_fixed_length_episodes_stay_available() -> None:
     e = generate_episode(0, PICK_BAR, 5, 4, 1.0, 64, 0.0, stop_at_success=False)
     assert e.length == 4 and e.success[1:].all()

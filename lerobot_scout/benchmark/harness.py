@@ -34,7 +34,7 @@ import numpy as np
 
 from lerobot_scout.benchmark.agents import CheckpointMismatch, check_checkpoint
 from lerobot_scout.benchmark.counting import count_episodes, rollout_attempts
-from lerobot_scout.converters.generate import DEFAULT_EXPERT_FRACTION, DEFAULT_NEAR_MISS_FRACTION
+from lerobot_scout.converters.generate import DEFAULT_EXPERT_FRACTION, DEFAULT_NEAR_MISS_FRACTION, episode_env_seed
 from lerobot_scout.envs import MAX_ATTEMPTS, TASKS
 
 # Method name -> registered LeRobot policy type (None: a reference agent, not learned).
@@ -118,14 +118,9 @@ def versions() -> dict[str, str]:
 
 
 def training_env_seeds(seed: int, num_episodes: int) -> set[int]:
-    """The env seeds `scout-generate --seed seed` resets its episodes with (`generate_episode`: episode i uses
-    `SeedSequence(seed, spawn_key=(i,)).spawn(2)[0].generate_state(1)[0]`; tests/test_benchmark.py checks that
-    this still matches the generator)."""
-    seeds = set()
-    for index in range(num_episodes):
-        env_sequence = np.random.SeedSequence(seed, spawn_key=(index,)).spawn(2)[0]
-        seeds.add(int(env_sequence.generate_state(1)[0]))
-    return seeds
+    """The env seeds `scout-generate --seed seed` resets its episodes 0..num_episodes-1 with (`episode_env_seed`;
+    on-policy episodes continue the numbering; tests/test_benchmark.py checks that the generator uses them)."""
+    return {episode_env_seed(seed, index) for index in range(num_episodes)}
 
 
 def _held_out_seeds(seed: int, stream: int, count: int, excluded: set[int]) -> list[int]:

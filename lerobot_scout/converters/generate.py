@@ -29,6 +29,7 @@ from __future__ import annotations
 
 import ctypes
 import itertools
+import json
 import math
 import multiprocessing
 import os
@@ -118,14 +119,14 @@ def generate_episode(index: int, task: str, seed: int, attempts: int, expert_fra
     so every dataset made without segments, are unchanged). `continue_fraction`: once the expert has been executed
     in the episode, each later attempt is the expert again with this probability (else drawn as usual): a task
     that keeps its state (the door) then shows the steps after the mode is found, as a test-time episode does."""
-    env_sequence, action_sequence, segment_sequence = np.random.SeedSequence(seed, spawn_key=(index,)).spawn(3)
+    _, action_sequence, segment_sequence = np.random.SeedSequence(seed, spawn_key=(index,)).spawn(3)
     rng = np.random.default_rng(action_sequence)
     env = _get_env(task, num_points, point_noise_std_m)
     options = None
     if hidden_segments:
         segment = int(np.random.default_rng(segment_sequence).choice(hidden_segments))
         options = {"hidden_param_segment": (segment, segment_count)}
-    observation, info = env.reset(seed=int(env_sequence.generate_state(1)[0]), options=options)
+    observation, info = env.reset(seed=episode_env_seed(seed, index), options=options)
     action_dim = env.action_space.shape[0]
     environment_state = np.empty((attempts, 2, num_points, 3), np.float32)
     state = np.empty((attempts, action_dim + 1), np.float32)
@@ -159,6 +160,64 @@ def generate_episode(index: int, task: str, seed: int, attempts: int, expert_fra
     return Episode(environment_state=environment_state[:length], state=state[:length], action=action[:length],
                    reward=reward[:length], success=success[:length], hidden_param=hidden_param[:length],
                    task=f"{NAMESPACE}/{task}")
+
+
+def episode_env_seed(seed: int, index: int) -> int:
+    """The env seed of episode `index` of a dataset seeded by `seed` (the harness's `training_env_seeds` mirrors
+    it, so evaluation seeds avoid every training episode, scripted or on-policy)."""
+    return int(np.random.SeedSequence(seed, spawn_key=(index,)).spawn(1)[0].generate_state(1)[0])
+
+
+def on_policy_episodes(task: str, checkpoint: Path, seed: int, first_index: int, count: int, attempts: int,
+                       num_points: int, batch_size: int = 25) -> Iterator[Episode]:
+    """DAgger-style episodes (issue 13): a trained policy (`checkpoint`, a `pretrained_model` folder) acts as at
+    test time and every attempt is labelled with the expert action for the scene it was made in, so the histories
+    hold the policy's own failures (e.g. the same miss repeated), which scripted failures never show. Episode j
+    uses the env seed of dataset episode `first_index + j` and ends at its first success or after `attempts`;
+    one that succeeds at once has no history to learn from and is left out. The task's LeRobot env runs through
+    LeRobot's vector env and the benchmark's exact-counting loop, `batch_size` episodes at a time."""
+    import torch
+    from lerobot.envs.factory import make_env
+
+    from lerobot_scout.analysis import RecordingAgent
+    from lerobot_scout.benchmark.agents import load_policy_agent
+    from lerobot_scout.benchmark.counting import rollout_attempts
+    from lerobot_scout.envs.base import attempt_reward
+    from lerobot_scout.envs.lerobot_config import ENV_CONFIGS
+
+    torch.manual_seed(seed)
+    loaded = load_policy_agent(Path(checkpoint), _checkpoint_type(checkpoint), num_points)
+    env_type = TASKS[task][1]
+    env = make_env(ENV_CONFIGS[env_type](num_points=num_points), n_envs=max(1, min(batch_size, count)),
+                   use_async_envs=False)[env_type][0]
+    try:
+        for start in range(0, count, env.num_envs):
+            seeds = [episode_env_seed(seed, first_index + j) for j in range(start, min(count, start + env.num_envs))]
+            agent = RecordingAgent(loaded.policy, loaded.preprocessor, loaded.postprocessor)
+            rollout_attempts(env, agent, seeds)
+            for record in agent.episodes[:len(seeds)]:
+                first = record.first_success
+                length = min(attempts, len(record.successes) if first is None else first + 1)
+                if length < 2:
+                    continue
+                yield Episode(environment_state=np.stack(record.environment_state[:length]).astype(np.float32),
+                              state=np.stack(record.state[:length]).astype(np.float32),
+                              action=np.stack(record.expert_action[:length]).astype(np.float32),
+                              reward=np.array([attempt_reward(x) for x in record.successes[:length]], np.float32),
+                              success=np.array(record.successes[:length], bool),
+                              hidden_param=np.full(length, record.hidden_param, np.float32),
+                              task=f"{NAMESPACE}/{task}")
+    finally:
+        env.close()
+
+
+def _checkpoint_type(checkpoint: Path) -> str:
+    from lerobot_scout.benchmark.agents import checkpoint_summary
+
+    kind = checkpoint_summary(Path(checkpoint))["type"]
+    if not str(kind).startswith("scout"):
+        raise InputError(f"policy checkpoint {checkpoint}: expected a policy of this plugin (type scout*), got {kind!r}")
+    return kind
 
 
 _PR_SET_PDEATHSIG = 1  # linux/prctl.h
@@ -260,13 +319,16 @@ def generate_dataset(task: str, root: Path, num_episodes: int, attempts_per_epis
                      workers: int | None = None, repo_id: str | None = None, point_noise_std_m: float | None = None,
                      progress: bool = True, near_miss_fraction: float = DEFAULT_NEAR_MISS_FRACTION,
                      stop_at_success: bool = True, hidden_segments: tuple[int, ...] | None = None,
-                     segment_count: int = DEFAULT_SEGMENT_COUNT, continue_fraction: float = 0.0) -> Path:
+                     segment_count: int = DEFAULT_SEGMENT_COUNT, continue_fraction: float = 0.0,
+                     policy_checkpoint: Path | None = None, policy_episodes: int = 0) -> Path:
     """Simulate `num_episodes` episodes of `task` (a `TASKS` key such as "PickBar-v1") and write them as a
     LeRobotDataset at `root` (which must not exist); returns `root`. `workers=1` runs in this process.
     `attempts_per_episode` is the longest episode (with `stop_at_success`, episodes end at their first success).
     `hidden_segments` (e.g. (1, 3, 5) of `segment_count` 5): hidden values only from those segments of the prior
     (the OOD split; tasks with `supports_hidden_segments`), recorded as `meta/info.json["scout_hidden_segments"]`.
-    `continue_fraction`: see `generate_episode`."""
+    `continue_fraction`: see `generate_episode`. `policy_checkpoint` and `policy_episodes`: after the scripted
+    episodes, up to `policy_episodes` on-policy ones (`on_policy_episodes`, a DAgger round), recorded as
+    `meta/info.json["scout_on_policy"]` (checkpoint hash, episodes asked)."""
     if task not in TASKS:
         raise InputError(f"unknown task {task!r}; choose one of {sorted(TASKS)}")
     _check_int("num_episodes", num_episodes, 1)
@@ -285,6 +347,18 @@ def generate_dataset(task: str, root: Path, num_episodes: int, attempts_per_epis
     if hidden_segments:
         hidden_segments = check_hidden_segments(task, hidden_segments, segment_count)
         extra_info["scout_hidden_segments"] = {"segments": list(hidden_segments), "count": segment_count}
+    _check_int("policy_episodes", policy_episodes, 0)
+    if policy_episodes and policy_checkpoint is None:
+        raise InputError("policy_episodes > 0 needs policy_checkpoint (the pretrained_model folder that acts)")
+    if policy_checkpoint is not None:
+        from lerobot_scout.benchmark.harness import file_sha256
+
+        if not (Path(policy_checkpoint) / "model.safetensors").is_file():
+            raise InputError(f"policy_checkpoint {policy_checkpoint}: expected a pretrained_model folder with "
+                             "model.safetensors")
+        _checkpoint_type(policy_checkpoint)
+        extra_info["scout_on_policy"] = {"checkpoint_sha256": file_sha256(Path(policy_checkpoint) / "model.safetensors"),
+                                         "episodes_asked": policy_episodes, "first_index": num_episodes}
     root = check_new_root(root)
     workers = (os.cpu_count() or 1) if workers is None else workers
     _check_int("workers", workers, 1)
@@ -293,10 +367,13 @@ def generate_dataset(task: str, root: Path, num_episodes: int, attempts_per_epis
             stop_at_success, hidden_segments or None, segment_count, continue_fraction)
 
     def write(episodes: Iterator[Episode]) -> Path:
+        if policy_episodes:  # after the scripted ones, as episodes num_episodes.. of the same seed
+            episodes = itertools.chain(episodes, on_policy_episodes(task, policy_checkpoint, seed, num_episodes,
+                                                                    policy_episodes, attempts_per_episode, num_points))
         first = next(episodes)  # the dataset's features need A, which the first episode tells
         return write_dataset(itertools.chain([first], episodes), root, repo_id, num_points, first.action.shape[1],
-                             fps=DEFAULT_FPS, total=num_episodes, progress=progress, env_id=f"{NAMESPACE}/{task}",
-                             outcome_type=task_outcome_type(task), extra_info=extra_info)
+                             fps=DEFAULT_FPS, total=num_episodes + policy_episodes, progress=progress,
+                             env_id=f"{NAMESPACE}/{task}", outcome_type=task_outcome_type(task), extra_info=extra_info)
 
     if workers == 1:
         return write(generate_episode(index, *args) for index in range(num_episodes))
@@ -342,6 +419,10 @@ def main() -> None:
     parser.add_argument("--continue-fraction", type=float, default=0.0,
                         help="probability that an attempt after the episode's first expert attempt is the expert "
                              "again (tasks that keep their state, e.g. the door: the steps after the mode is found)")
+    parser.add_argument("--policy", type=Path, default=None, metavar="PRETRAINED_MODEL",
+                        help="DAgger round: a trained checkpoint that acts in --policy-episodes extra episodes, "
+                             "every attempt labelled with the expert")
+    parser.add_argument("--policy-episodes", type=int, default=0)
     parser.add_argument("--keep-frames-after-success", action="store_true",
                         help="fixed-length episodes: keep attempting after a success (default: an episode ends "
                              "at its first success, as at test time)")
@@ -371,8 +452,10 @@ def main() -> None:
                                 near_miss_fraction=args.near_miss_fraction,
                                 stop_at_success=not args.keep_frames_after_success,
                                 hidden_segments=_parse_segments(args.hidden_segments),
-                                segment_count=args.segment_count, continue_fraction=args.continue_fraction)
-        print(f"wrote {args.episodes} episodes of at most {args.attempts} attempts to {root}")
+                                segment_count=args.segment_count, continue_fraction=args.continue_fraction,
+                                policy_checkpoint=args.policy, policy_episodes=args.policy_episodes)
+        written = json.loads((root / "meta" / "info.json").read_text())["total_episodes"]
+        print(f"wrote {written} episodes of at most {args.attempts} attempts to {root}")
         if args.push_to_hub:
             push_dataset(root, args.repo_id)
             print(f"pushed {root} to https://huggingface.co/datasets/{args.repo_id}")
