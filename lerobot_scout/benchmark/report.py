@@ -179,8 +179,8 @@ def door_markdown(results: dict[str, Any]) -> str:
     columns = []
     for method in results["methods"]:
         entry = results["cells"][task][method]
-        if entry["status"] != "done":
-            columns.append((METHOD_LABELS.get(method, method), None))
+        if entry["status"] != "done":  # "missing" or "failed", shown as such
+            columns.append((METHOD_LABELS.get(method, method), entry["status"]))
             continue
         if method == "scout":
             for name, variant in sorted((k, v) for k, v in entry.items() if k.startswith("adaptation_steps_")):
@@ -189,8 +189,9 @@ def door_markdown(results: dict[str, Any]) -> str:
         else:
             columns.append((METHOD_LABELS.get(method, method), entry))
     lines = ["| | " + " | ".join(name for name, _ in columns) + " |", "|---" * (len(columns) + 1) + "|",
-             "| Success rate | " + " | ".join(_fmt(e["success_rate"]) if e else "failed" for _, e in columns) + " |",
-             "| Avg steps (successful) | " + " | ".join(_fmt(e["mean_attempts_successful"], 1) if e else "failed"
+             "| Success rate | " + " | ".join(e if isinstance(e, str) else _fmt(e["success_rate"])
+                                              for _, e in columns) + " |",
+             "| Avg steps (successful) | " + " | ".join(e if isinstance(e, str) else _fmt(e["mean_attempts_successful"], 1)
                                                      for _, e in columns) + " |"]
     return "\n".join(lines)
 
