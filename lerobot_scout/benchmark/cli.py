@@ -23,10 +23,10 @@ import time
 from pathlib import Path
 
 from lerobot_scout.benchmark.harness import (FULL, METHODS, QUICK, BenchmarkError, CellFailed, Protocol,
-                                             canonical_task, cell_is_done, ensure_dataset, ood_tasks,
-                                             open_benchmark_dir, parse_methods)
+                                             canonical_task, cell_is_done, ensure_dataset, open_benchmark_dir,
+                                             parse_methods)
 from lerobot_scout.benchmark.launchers import LAUNCHERS, run_cells
-from lerobot_scout.envs import TASKS
+from lerobot_scout.envs import TASKS, segment_tasks
 
 
 def _csv(text: str) -> list[str]:
@@ -112,9 +112,9 @@ def run(args: argparse.Namespace) -> int:
         raise BenchmarkError("--out DIR is required")
     tasks = [canonical_task(name) for name in _csv(args.tasks)]
     if args.ood and not args.report_only:
-        outside = [task for task in tasks if task not in ood_tasks()]
+        outside = [task for task in tasks if task not in segment_tasks()]
         if outside:
-            raise BenchmarkError(f"--ood runs on {', '.join(ood_tasks())} (the tasks whose hidden value is drawn by "
+            raise BenchmarkError(f"--ood runs on {', '.join(segment_tasks())} (the tasks whose hidden value is drawn by "
                                  f"segment), not {', '.join(outside)}")
     methods = parse_methods(_csv(args.methods))  # cells run in this order; the report lists them in METHODS order
     report_methods = sorted(methods, key=list(METHODS).index)

@@ -35,7 +35,7 @@ import numpy as np
 from lerobot_scout.benchmark.agents import CheckpointMismatch, check_checkpoint
 from lerobot_scout.benchmark.counting import count_episodes, rollout_attempts
 from lerobot_scout.converters.generate import DEFAULT_EXPERT_FRACTION, DEFAULT_NEAR_MISS_FRACTION, episode_env_seed
-from lerobot_scout.envs import MAX_ATTEMPTS, TASKS
+from lerobot_scout.envs import MAX_ATTEMPTS, TASKS, segment_tasks
 
 # Method name -> registered LeRobot policy type (None: a reference agent, not learned).
 METHODS: dict[str, str | None] = {
@@ -145,14 +145,6 @@ def validation_seeds(sizes: Sizes) -> list[int]:
     seeds and from `evaluation_seeds`, so that a choice made on them is not fitted to the reported figures."""
     excluded = training_env_seeds(sizes.seed, sizes.dataset_episodes) | set(evaluation_seeds(sizes))
     return _held_out_seeds(sizes.seed, _VALIDATION_STREAM, sizes.eval_episodes, excluded)
-
-
-def ood_tasks() -> list[str]:
-    """The tasks that can run the OOD split: those whose env draws its hidden value by segment (Pick Bar, Push Bar,
-    Slide Brick, the paper's three)."""
-    from gymnasium.envs.registration import load_env_creator
-
-    return [task for task, (entry_point, _) in TASKS.items() if load_env_creator(entry_point).supports_hidden_segments]
 
 
 def evaluation_segments(num_episodes: int) -> list[int]:
@@ -514,8 +506,8 @@ def run_cell(out: str | Path, task: str, method: str, sizes: Sizes, progress: bo
             cell["adaptation_steps"] = main_steps
             cell["variants"] = variants
         elif is_ood_folder(out):
-            if task not in ood_tasks():
-                raise BenchmarkError(f"the OOD split runs on {', '.join(ood_tasks())} only, not {task}")
+            if task not in segment_tasks():
+                raise BenchmarkError(f"the OOD split runs on {', '.join(segment_tasks())} only, not {task}")
             cell.update(evaluate_by_segment(task, method, sizes, seeds, checkpoint, None, progress))
         else:
             cell.update(evaluate(task, method, sizes, seeds, checkpoint, None, progress))

@@ -50,7 +50,7 @@ import numpy as np
 from lerobot_scout.converters.cli import OneLineArgumentParser, run_cli
 from lerobot_scout.converters.lerobot_writer import DEFAULT_FPS, check_new_root, write_dataset
 from lerobot_scout.converters.rollout_format import MAX_ATTEMPTS, MAX_POINTS, Episode, InputError
-from lerobot_scout.envs import NAMESPACE, TASKS, task_outcome_type
+from lerobot_scout.envs import NAMESPACE, TASKS, segment_tasks, task_outcome_type
 from lerobot_scout.hub import check_hub_dataset_id, push_dataset
 
 # A random attempt whose position is closer than this to the expert's is redrawn: it would often succeed by
@@ -301,13 +301,10 @@ def _check_int(name: str, value: object, low: int, high: int | None = None, why:
 def check_hidden_segments(task: str, segments: tuple[int, ...], count: int) -> tuple[int, ...]:
     """The OOD segments of a generation, checked: the task must draw its hidden value by segment, and each
     segment must be one of 1..count."""
-    from gymnasium.envs.registration import load_env_creator
-
     _check_int("segment_count", count, 1)
-    if not load_env_creator(TASKS[task][0]).supports_hidden_segments:
-        supported = [t for t, (entry, _) in TASKS.items() if load_env_creator(entry).supports_hidden_segments]
+    if task not in segment_tasks():
         raise InputError(f"hidden_segments: task {task} draws no hidden value by segment; tasks that do: "
-                         f"{', '.join(supported)}")
+                         f"{', '.join(segment_tasks())}")
     segments = tuple(segments)
     for segment in segments:
         _check_int("hidden_segments", segment, 1, count, f"segments are numbered R1..R{count}")
@@ -400,7 +397,7 @@ def _parse_segments(text: str | None) -> tuple[int, ...] | None:
     try:
         return tuple(int(part) for part in text.split(","))
     except ValueError:
-        raise InputError(f"--hidden-segments expects comma-separated segment numbers such as 1,3,5, got {text!r}")
+        raise InputError(f"--hidden-segments expects comma-separated segment numbers such as 1,3,5, got {text!r}") from None
 
 
 def main() -> None:

@@ -35,6 +35,14 @@ def task_outcome_type(task: str) -> str:
     return load_env_creator(TASKS[task][0]).outcome_type
 
 
+def segment_tasks() -> list[str]:
+    """The `TASKS` whose env draws its hidden value by OOD segment (`supports_hidden_segments`: Pick Bar, Push Bar,
+    Slide Brick)."""
+    from gymnasium.envs.registration import load_env_creator
+
+    return [task for task, (entry_point, _) in TASKS.items() if load_env_creator(entry_point).supports_hidden_segments]
+
+
 for _task, (_entry_point, _) in TASKS.items():
     _id = f"{NAMESPACE}/{_task}"
     if _id not in registry:
