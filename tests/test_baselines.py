@@ -157,6 +157,18 @@ def test_reset_isolates_an_episode_whose_first_frame_carries_an_outcome(policy_t
     assert torch.equal(after_reset, run_episode(trained_looking(policy_type), frames))
 
 
+@pytest.mark.parametrize("policy_type", ALL_TYPES)
+def test_envs_with_histories_of_different_lengths_act_in_one_batch(policy_type: str) -> None:
+    """A vector env restarts its envs at different times, so one batch pads shorter histories (PEARL once made
+    NaN from a padded slot's zero variance and the benchmark's evaluation stopped)."""
+    policy = trained_looking(policy_type)
+    frames = episode_frames(4, attempts=4, num_envs=2)
+    frames[2]["observation.state"][1, -1] = 0.0  # env 1 starts a new episode at frame 2 (auto-reset)
+    actions = run_episode(policy, frames)
+    assert [len(buffer) for buffer in policy._attempts] == [3, 1]
+    assert torch.isfinite(actions).all()
+
+
 @pytest.mark.parametrize("policy_type", ("scout_history_gmm", "scout_pearl"))
 def test_history_changes_the_actions(policy_type: str) -> None:
     """The isolation test above can only fail if history matters: check that it does for the learned baselines."""
@@ -235,9 +247,10 @@ def test_history_gmm_uses_its_learned_null_context_for_an_empty_history() -> Non
 
 # -- PEARL -------------------------------------------------------------------------------------------------------
 def test_product_of_gaussians_matches_a_hand_computation() -> None:
-    # Row 0: factors N(1, 1) and N(3, 0.5) (a third, masked one is ignored): 1/v = 1 + 2 = 3, mu = (1 + 6) / 3.
+    # Row 0: factors N(1, 1) and N(3, 0.5) (a third, masked one is ignored, even with the zero variance of a
+    # padded slot): 1/v = 1 + 2 = 3, mu = (1 + 6) / 3.
     mean = torch.tensor([[[1.0, 0.0], [3.0, -2.0], [100.0, 100.0]], [[5.0, 5.0], [5.0, 5.0], [5.0, 5.0]]])
-    variance = torch.tensor([[[1.0, 2.0], [0.5, 2.0], [1e-3, 1e-3]], [[0.1, 0.1], [0.1, 0.1], [0.1, 0.1]]])
+    variance = torch.tensor([[[1.0, 2.0], [0.5, 2.0], [0.0, 0.0]], [[0.1, 0.1], [0.1, 0.1], [0.1, 0.1]]])
     mask = torch.tensor([[True, True, False], [False, False, False]])
     posterior_mean, posterior_variance = product_of_gaussians(mean, variance, mask)
     assert torch.allclose(posterior_mean[0], torch.tensor([7.0 / 3.0, -1.0]))

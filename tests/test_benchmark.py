@@ -189,6 +189,25 @@ def test_crashed_training_fails_its_cell_and_the_run_continues(tmp_path: Path, m
     assert "**PickBar-v1 / scout**: failed" in report and "CUDA exploded" in report
 
 
+def test_an_evaluation_error_fails_its_cell_and_the_run_continues(tmp_path: Path, monkeypatch) -> None:
+    out = tmp_path / "bench"
+    evaluate_ok = harness.evaluate
+
+    def evaluate_or_raise(task, method, *args, **kwargs):
+        if method == "random":
+            raise FloatingPointError("ScoutPearlPolicy computed 896 non-finite mixture weights")
+        return evaluate_ok(task, method, *args, **kwargs)
+
+    monkeypatch.setattr(harness, "evaluate", evaluate_or_raise)
+    code = cli.main(["--tasks", "PickBar", "--methods", "random,expert", "--out", str(out), *TINY])
+    assert code == 1
+    cells = out / "cells" / task_named("PickBar")
+    failed = json.loads((cells / "random.json").read_text())
+    assert failed["status"] == "failed" and "FloatingPointError: ScoutPearlPolicy computed 896" in failed["error"]
+    assert "evaluate_or_raise" in failed["error"]  # the frames that raised, not only the message
+    assert json.loads((cells / "expert.json").read_text())["status"] == "done"  # the next cell still ran
+
+
 def test_submitit_local_launcher_writes_the_same_cells(tmp_path: Path) -> None:
     out = tmp_path / "bench"
     harness.open_benchmark_dir(out, harness.Protocol(sizes=TINY_SIZES))
@@ -207,14 +226,19 @@ def test_readme_table_is_rendered_from_results(tmp_path: Path, capsys) -> None:
     results = {"tasks": [task_named("PickBar")], "methods": ["scout", "raw_gmm"], "max_attempts": 20,
                "normalised_score": {"scout": 1.0, "raw_gmm": 1.5},
                "cells": {task_named("PickBar"): {
-                   "scout": {"status": "done", "mean_attempts": 2.0, "standard_error": 0.1, "success_rate": 0.9},
-                   "raw_gmm": {"status": "done", "mean_attempts": 3.0, "standard_error": 0.2, "success_rate": 0.8}}}}
+                   "scout": {"status": "done", "mean_attempts": 2.0, "standard_error": 0.1, "success_rate": 0.9,
+                             "wall_seconds": 1800.0},
+                   "raw_gmm": {"status": "done", "mean_attempts": 3.0, "standard_error": 0.2, "success_rate": 0.8,
+                               "wall_seconds": 5400.0}}}}
     (tmp_path / "results.json").write_text(json.dumps(results))
     assert cli.main(["--readme-table", str(tmp_path)]) == 0
     printed = capsys.readouterr().out
     assert printed.strip() == readme_table(results)
     assert "| SCOUT | **2.00** +- 0.10 | **1.00** |" in printed
     assert "| Raw GMM | 3.00 +- 0.20 | 1.50 |" in printed
+    # The cells' wall time, summed per method and in all (the README quotes the run's total time from it).
+    assert "Compute: 2.0 h of cell wall time in all" in printed
+    assert "SCOUT 0.50 h (1 cells), Raw GMM 1.50 h (1 cells)" in printed
 
 
 def test_a_policy_samples_the_same_actions_on_the_same_seeds(tmp_path: Path) -> None:

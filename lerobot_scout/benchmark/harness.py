@@ -25,6 +25,7 @@ import shutil
 import subprocess
 import sys
 import time
+import traceback
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -472,8 +473,9 @@ def run_cell(out: str | Path, task: str, method: str, sizes: Sizes, progress: bo
     """Run one cell to its file (done or failed) and return the cell; skipped (read back) if already done.
 
     `checkpoint`: evaluate this existing `pretrained_model` folder instead of training (it must be of the cell's
-    policy type and point count). A stage failure (a training crash, a refused checkpoint) is written as a failed
-    cell with its message; an interrupt writes nothing (the cell reruns next time)."""
+    policy type and point count). A stage failure (a training crash, a refused checkpoint, an exception while
+    evaluating, e.g. a policy's non-finite action) is written as a failed cell with its message, and the run goes
+    on with the next cell; an interrupt writes nothing (the cell reruns next time, reusing a finished training)."""
     out = Path(out)
     existing = read_cell(out, task, method)
     if existing is not None and existing.get("status") == "done":
@@ -515,6 +517,9 @@ def run_cell(out: str | Path, task: str, method: str, sizes: Sizes, progress: bo
     except (CellFailed, BenchmarkError, CheckpointMismatch) as error:
         cell["status"] = "failed"
         cell["error"] = str(error)
+    except Exception as error:  # anything else that broke this cell: its last frames, for the report
+        cell["status"] = "failed"
+        cell["error"] = "".join(traceback.format_exception(error, limit=-3)).strip()
     cell["wall_seconds"] = time.perf_counter() - start
     write_json_atomic(cell_path(out, task, method), cell)
     return cell

@@ -9,6 +9,8 @@
 - the door in Table 2 layout: success rate within the limit and mean attempts of the successful episodes, SCOUT
   with 1 and with 5 adaptation steps;
 - an OOD folder (`--ood`): mean attempts per hidden-range segment R1..R5, trained and held-out averages;
+- the compute: the finished cells' wall time (training + evaluation; dataset generation not counted), per method
+  and in total;
 - `bars.png` (mean +- s.e. per task and method) and `cdf.png` (attempts-to-success CDF per task).
 
 `readme_table(results)` renders the markdown table that the README shows, from `results.json`.
@@ -228,12 +230,25 @@ def ood_markdown(results: dict[str, Any]) -> str:
     return "\n".join(lines)
 
 
+def compute_markdown(results: dict[str, Any]) -> str:
+    """Wall time of the finished cells (each cell's `wall_seconds`: its training, if any, and its evaluation), per
+    method and in total; the datasets' generation is not in any cell."""
+    per_method = {m: [results["cells"][t][m]["wall_seconds"] for t in results["tasks"]
+                      if results["cells"][t][m]["status"] == "done"] for m in results["methods"]}
+    total = sum(sum(v) for v in per_method.values())
+    if not total:
+        return ""
+    parts = [f"{METHOD_LABELS.get(m, m)} {sum(v) / 3600:.2f} h ({len(v)} cells)" for m, v in per_method.items() if v]
+    return (f"Compute: {total / 3600:.1f} h of cell wall time in all (training + evaluation of the finished cells; "
+            f"dataset generation not counted): " + ", ".join(parts) + ".")
+
+
 def readme_table(results: dict[str, Any]) -> str:
-    """The README's results block: Table 1 layout, success within the limit, the door table and (an OOD folder)
-    the held-out dynamics table."""
+    """The README's results block: Table 1 layout, success within the limit, the door table, (an OOD folder) the
+    held-out dynamics table, and the cells' wall time."""
     parts = [table1_markdown(results),
              f"Success within {results['max_attempts']} attempts (%):\n\n" + success_markdown(results),
-             door_markdown(results), ood_markdown(results)]
+             door_markdown(results), ood_markdown(results), compute_markdown(results)]
     return "\n\n".join(p for p in parts if p)
 
 
@@ -322,9 +337,12 @@ def write_report(out: Path, tasks: list[str], methods: list[str]) -> dict[str, A
     if costs:
         sections.append("## Reference agent cost\n\n" + "\n".join(
             f"- {task_label(t)} / {m}: {e['agent_seconds_per_attempt']:.3f} s per attempt" for t, m, e in costs))
+    if compute_markdown(results):
+        sections.append("## Compute\n\n" + compute_markdown(results))
     if failed:
         sections.append("## Failed or missing cells\n\n" + "\n\n".join(
-            f"- **{t} / {m}**: {e['status']}\n\n```\n{e.get('error', '')}\n```" for t, m, e in failed))
+            f"- **{t} / {m}**: {e['status']}" + (f"\n\n```\n{e['error']}\n```" if e.get("error") else "")
+            for t, m, e in failed))
     sections.append("## Plots\n\n" + "\n".join(f"![{p.stem}]({p.name})" for p in plots))
     (out / "report.md").write_text("\n\n".join(sections) + "\n")
     return results

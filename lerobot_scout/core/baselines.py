@@ -150,6 +150,9 @@ def product_of_gaussians(mean: Tensor, variance: Tensor, mask: Tensor) -> tuple[
     """
     weight = mask.to(mean.dtype)[..., None]
     empty = ~mask.any(-1)[:, None]
+    # Padded slots may hold anything (zeros, when envs of one batch have histories of different lengths): 0 / 0
+    # there would be NaN however small its weight, so they get variance 1 before the division.
+    variance = torch.where(weight > 0, variance, torch.ones_like(variance))
     precision = (weight / variance).sum(1)
     # Division only where there is a factor: 1/0 would poison the gradient even on the branch not taken.
     safe_precision = torch.where(empty, torch.ones_like(precision), precision)
