@@ -161,12 +161,17 @@ def test_reset_isolates_an_episode_whose_first_frame_carries_an_outcome(policy_t
 def test_envs_with_histories_of_different_lengths_act_in_one_batch(policy_type: str) -> None:
     """A vector env restarts its envs at different times, so one batch pads shorter histories (PEARL once made
     NaN from a padded slot's zero variance and the benchmark's evaluation stopped)."""
-    policy = trained_looking(policy_type)
+    policy = trained_looking(policy_type, action_selection="argmax")
     frames = episode_frames(4, attempts=4, num_envs=2)
     frames[2]["observation.state"][1, -1] = 0.0  # env 1 starts a new episode at frame 2 (auto-reset)
     actions = run_episode(policy, frames)
     assert [len(buffer) for buffer in policy._attempts] == [3, 1]
     assert torch.isfinite(actions).all()
+    if policy_type != "scout_pearl":  # (PEARL samples z, so its actions depend on the batch's draws)
+        # The padding does not leak into env 1: it acts as it does alone in its batch.
+        alone = run_episode(trained_looking(policy_type, action_selection="argmax"),
+                            [{key: value[1:] for key, value in frame.items()} for frame in frames[2:]])
+        assert torch.allclose(actions[2:, 1], alone[:, 0], atol=1e-6)
 
 
 @pytest.mark.parametrize("policy_type", ("scout_history_gmm", "scout_pearl"))
