@@ -227,18 +227,41 @@ def test_readme_table_is_rendered_from_results(tmp_path: Path, capsys) -> None:
                "normalised_score": {"scout": 1.0, "raw_gmm": 1.5},
                "cells": {task_named("PickBar"): {
                    "scout": {"status": "done", "mean_attempts": 2.0, "standard_error": 0.1, "success_rate": 0.9,
-                             "wall_seconds": 1800.0},
+                             "eval_seconds": 1800.0},
                    "raw_gmm": {"status": "done", "mean_attempts": 3.0, "standard_error": 0.2, "success_rate": 0.8,
-                               "wall_seconds": 5400.0}}}}
+                               "eval_seconds": 1800.0, "train_seconds": 3600.0}}}}
     (tmp_path / "results.json").write_text(json.dumps(results))
     assert cli.main(["--readme-table", str(tmp_path)]) == 0
     printed = capsys.readouterr().out
     assert printed.strip() == readme_table(results)
     assert "| SCOUT | **2.00** +- 0.10 | **1.00** |" in printed
     assert "| Raw GMM | 3.00 +- 0.20 | 1.50 |" in printed
-    # The cells' wall time, summed per method and in all (the README quotes the run's total time from it).
-    assert "Compute: 2.0 h of cell wall time in all" in printed
-    assert "SCOUT 0.50 h (1 cells), Raw GMM 1.50 h (1 cells)" in printed
+    # The compute, summed per method and in all (the README quotes the run's total time from it).
+    assert "Compute: 2.0 h in all" in printed
+    assert "SCOUT 0.50 h (1 cells, 0 trained here), Raw GMM 1.50 h (1 cells, 1 trained here)" in printed
+
+
+def test_training_time_is_read_from_the_lerobot_train_log(tmp_path: Path) -> None:
+    from lerobot_scout.benchmark.report import collect
+
+    task = task_named("PickBar")
+    out = tmp_path / "bench"
+    (out / "train" / task).mkdir(parents=True)
+    (out / "cells" / task).mkdir(parents=True)
+    (out / "benchmark.json").write_text("{}")
+    # A real log's shape: the command, LeRobot's INFO lines, progress bars joined by carriage returns.
+    (out / "train" / task / "raw_gmm.log").write_text(
+        "$ lerobot-train --policy.type=scout_raw_gmm\nINFO 2026-12-14 08:47:00 ot_train.py:164 Creating dataset\n"
+        "Training:  10%|#  | 100/1000\rINFO 2026-12-14 08:50:00 ot_train.py:435 step:100 loss:-6.1\n"
+        "Training: 100%|###| 1000/1000\rINFO 2026-12-14 09:03:34 ot_train.py:529 End of training\n")
+    cell = {"status": "done", "attempts": [2, 3], "successes": [True, True], "wall_seconds": 60.0,
+            "eval_seconds": 50.0, "checkpoint": "train/x/checkpoints/last/pretrained_model"}
+    (out / "cells" / task / "raw_gmm.json").write_text(json.dumps(cell))
+    (out / "cells" / task / "scout.json").write_text(json.dumps({**cell, "checkpoint": "/elsewhere/ckpt"}))
+    entries = collect(out, [task], ["scout", "raw_gmm"])["cells"][task]
+    assert entries["raw_gmm"]["train_seconds"] == 16 * 60 + 34  # 08:47:00 -> 09:03:34
+    assert "train_seconds" not in entries["scout"]  # a --checkpoint trained elsewhere
+    assert harness.training_log_seconds(out / "missing.log") is None
 
 
 def test_a_policy_samples_the_same_actions_on_the_same_seeds(tmp_path: Path) -> None:

@@ -358,6 +358,24 @@ def parse_train_step(line: str) -> int | None:
     return int(float(match.group(1)) * scale)
 
 
+_LOG_TIMESTAMP = re.compile(r"^INFO (\d{4}-\d\d-\d\d \d\d:\d\d:\d\d) ", re.MULTILINE)
+
+
+def training_log_seconds(log: Path) -> float | None:
+    """Seconds from the first to the last timestamped line (`INFO 2026-12-14 08:47:00 ...`) of a `lerobot-train`
+    log: the training's wall time, the few seconds of start-up before LeRobot's first log line aside. None without
+    two such lines (no log, or a run that never got going)."""
+    import datetime
+
+    if not Path(log).exists():
+        return None
+    stamps = _LOG_TIMESTAMP.findall(Path(log).read_text(errors="replace").replace("\r", "\n"))
+    if len(stamps) < 2:
+        return None
+    first, last = (datetime.datetime.fromisoformat(stamp) for stamp in (stamps[0], stamps[-1]))
+    return (last - first).total_seconds()
+
+
 def train_cell(out: Path, task: str, method: str, sizes: Sizes, progress: bool = True) -> Path:
     """Train (or reuse) the checkpoint of a learned cell; returns its `pretrained_model` folder."""
     train_dir = Path(out) / "train" / task / method

@@ -9,8 +9,8 @@
 - the door in Table 2 layout: success rate within the limit and mean attempts of the successful episodes, SCOUT
   with 1 and with 5 adaptation steps;
 - an OOD folder (`--ood`): mean attempts per hidden-range segment R1..R5, trained and held-out averages;
-- the compute: the finished cells' wall time (training + evaluation; dataset generation not counted), per method
-  and in total;
+- the compute: the finished cells' evaluation time plus the trainings this folder ran for them (from the
+  `lerobot-train` logs), per method and in total;
 - `bars.png` (mean +- s.e. per task and method) and `cdf.png` (attempts-to-success CDF per task).
 
 `readme_table(results)` renders the markdown table that the README shows, from `results.json`.
@@ -28,7 +28,7 @@ import numpy as np
 
 from lerobot_scout.benchmark import statistics
 from lerobot_scout.benchmark.harness import (DOOR_ENV_TYPE, METHODS, OOD_SEGMENT_COUNT, OOD_TRAINING_SEGMENTS,
-                                             read_cell)
+                                             read_cell, training_log_seconds)
 from lerobot_scout.envs import MAX_ATTEMPTS, TASKS
 
 REFERENCE_METHODS = ("expert", "oracle")
@@ -78,7 +78,10 @@ def collect(out: Path, tasks: list[str], methods: list[str]) -> dict[str, Any]:
                 entry = {"status": cell["status"], "error": cell.get("error", "")}
             else:
                 entry = {"status": "done", **_summary(cell["attempts"], cell["successes"]),
-                         "wall_seconds": cell["wall_seconds"], "checkpoint_sha256": cell.get("checkpoint_sha256")}
+                         "wall_seconds": cell["wall_seconds"], "eval_seconds": cell["eval_seconds"],
+                         "checkpoint_sha256": cell.get("checkpoint_sha256")}
+                if str(cell.get("checkpoint", "")).startswith("train/"):  # trained by this folder's harness
+                    entry["train_seconds"] = training_log_seconds(out / "train" / task / f"{method}.log")
                 if "agent_seconds_per_attempt" in cell:
                     entry["agent_seconds_per_attempt"] = cell["agent_seconds_per_attempt"]
                 for name, variant in cell.get("variants", {}).items():
@@ -231,16 +234,27 @@ def ood_markdown(results: dict[str, Any]) -> str:
 
 
 def compute_markdown(results: dict[str, Any]) -> str:
-    """Wall time of the finished cells (each cell's `wall_seconds`: its training, if any, and its evaluation), per
-    method and in total; the datasets' generation is not in any cell."""
-    per_method = {m: [results["cells"][t][m]["wall_seconds"] for t in results["tasks"]
-                      if results["cells"][t][m]["status"] == "done"] for m in results["methods"]}
+    """The finished cells' compute, per method and in all: each cell's evaluation (`eval_seconds`) plus, where
+    this folder trained its checkpoint, the training's wall time read from its `lerobot-train` log (a training
+    reused by a rerun counts once). Checkpoints given with `--checkpoint` were trained elsewhere; the datasets'
+    generation is in no cell."""
+    per_method: dict[str, list[float]] = {}
+    trained: dict[str, int] = {}
+    for task in results["tasks"]:
+        for method in results["methods"]:
+            entry = results["cells"][task][method]
+            if entry["status"] == "done":
+                train = entry.get("train_seconds") or 0.0
+                per_method.setdefault(method, []).append(entry["eval_seconds"] + train)
+                trained[method] = trained.get(method, 0) + bool(train)
     total = sum(sum(v) for v in per_method.values())
     if not total:
         return ""
-    parts = [f"{METHOD_LABELS.get(m, m)} {sum(v) / 3600:.2f} h ({len(v)} cells)" for m, v in per_method.items() if v]
-    return (f"Compute: {total / 3600:.1f} h of cell wall time in all (training + evaluation of the finished cells; "
-            f"dataset generation not counted): " + ", ".join(parts) + ".")
+    parts = [f"{METHOD_LABELS.get(m, m)} {sum(v) / 3600:.2f} h ({len(v)} cells, {trained[m]} trained here)"
+             for m, v in per_method.items()]
+    return (f"Compute: {total / 3600:.1f} h in all, the finished cells' evaluations plus the trainings of their "
+            f"checkpoints where this folder trained them (from the `lerobot-train` logs; dataset generation and "
+            f"checkpoints given with `--checkpoint` not counted): " + ", ".join(parts) + ".")
 
 
 def readme_table(results: dict[str, Any]) -> str:
