@@ -208,6 +208,18 @@ def test_an_evaluation_error_fails_its_cell_and_the_run_continues(tmp_path: Path
     assert json.loads((cells / "expert.json").read_text())["status"] == "done"  # the next cell still ran
 
 
+def test_a_run_of_a_few_cells_reports_the_whole_folder(tmp_path: Path) -> None:
+    # Cells are often run a few at a time into one folder: the report a run writes must keep the others' cells.
+    out = tmp_path / "bench"
+    assert cli.main(["--tasks", "PickBar", "--methods", "expert", "--out", str(out), *TINY]) == 0
+    assert cli.main(["--tasks", "TurnFaucet", "--methods", "random", "--out", str(out), *TINY]) == 0
+    results = json.loads((out / "results.json").read_text())
+    assert results["tasks"] == [task_named("PickBar"), task_named("TurnFaucet")]
+    assert results["methods"] == ["expert", "random"]
+    assert results["cells"][task_named("PickBar")]["expert"]["status"] == "done"
+    assert results["cells"][task_named("PickBar")]["random"]["status"] == "missing"
+
+
 def test_submitit_local_launcher_writes_the_same_cells(tmp_path: Path) -> None:
     out = tmp_path / "bench"
     harness.open_benchmark_dir(out, harness.Protocol(sizes=TINY_SIZES))

@@ -99,7 +99,7 @@ def _raise_keyboard_interrupt(signum, frame) -> None:
 def run(args: argparse.Namespace) -> int:
     from tqdm.auto import tqdm
 
-    from lerobot_scout.benchmark.report import readme_table, write_report
+    from lerobot_scout.benchmark.report import folder_selection, readme_table, write_report
 
     if args.readme_table is not None:
         results = args.readme_table / "results.json"
@@ -163,7 +163,7 @@ def run(args: argparse.Namespace) -> int:
               "command to resume", file=sys.stderr)
         return 130
     bar.close()
-    write_report(args.out, tasks, report_methods)
+    write_report(args.out, *folder_selection(args.out, tasks, report_methods))
     print(f"report: {args.out / 'report.md'} ({time.perf_counter() - start:.0f} s; {len(failed)} failed cells)")
     return 1 if failed else 0
 

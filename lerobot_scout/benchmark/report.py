@@ -325,6 +325,17 @@ def plot(out: Path, results: dict[str, Any]) -> list[Path]:
     return paths
 
 
+def folder_selection(out: Path, tasks: list[str], methods: list[str]) -> tuple[list[str], list[str]]:
+    """`tasks` and `methods` joined with every task and method that has a cell file in DIR, in `TASKS` and
+    `METHODS` order: the report a run writes at its end covers the whole folder, not only that run's cells (cells
+    are often run a few at a time)."""
+    cells = Path(out) / "cells"
+    on_disk = [(path.parent.name, path.stem) for path in cells.glob("*/*.json")] if cells.exists() else []
+    task_set = set(tasks) | {t for t, m in on_disk if t in TASKS}
+    method_set = set(methods) | {m for t, m in on_disk if m in METHODS}
+    return [t for t in TASKS if t in task_set], [m for m in METHODS if m in method_set]
+
+
 def write_report(out: Path, tasks: list[str], methods: list[str]) -> dict[str, Any]:
     """Regenerate results.json, report.csv, report.md and the plots of DIR from its cells."""
     out = Path(out)
