@@ -1,23 +1,19 @@
 """The benchmark's statistics: Mann-Whitney U / P_sup against an independent computation, Holm on a known example,
-and the normalised score reproducing the paper's Table 1 (1.67 / 1.11 / 1.31)."""
+the normalised score reproducing the paper's Table 1 (1.67 / 1.11 / 1.31), and the target check of
+benchmarks/paper_targets.py."""
 
 from __future__ import annotations
+
+import json
 
 import numpy as np
 import pytest
 from scipy.stats import norm, rankdata
 
+from lerobot_scout.benchmark.paper import TABLE_1
 from lerobot_scout.benchmark.statistics import (adjust_family, compare, holm_bonferroni, mean_and_standard_error,
                                                 normalised_scores)
 
-# Paper Table 1 (ISE tasks): Slide Brick, Push Bar, Pick Bar, Open Box, Turn Faucet.
-PAPER_TABLE_1 = {
-    "scout": [3.37, 4.14, 2.83, 1.83, 1.54],
-    "raw_gmm": [6.39, 7.95, 4.96, 2.41, 2.22],
-    "history_gmm": [3.92, 4.65, 3.36, 1.87, 1.61],
-    "pearl": [5.03, 4.51, 4.89, 2.24, 1.54],
-}
-TASKS = ["SlideBrick", "PushBar", "PickBar", "OpenBox", "TurnFaucet"]
 
 # Small bounded integers with many ties, like attempts to success.
 SCOUT = [1, 2, 2, 3, 1, 4, 2, 2, 20, 1, 3, 2]
@@ -66,8 +62,7 @@ def test_holm_on_a_known_example() -> None:
 
 
 def test_normalised_score_reproduces_the_paper() -> None:
-    means = {method: dict(zip(TASKS, row)) for method, row in PAPER_TABLE_1.items()}
-    scores = normalised_scores(means, "scout")
+    scores = normalised_scores(TABLE_1, "scout")  # the paper's Table 1 rows
     assert round(scores["raw_gmm"], 2) == 1.67
     assert round(scores["history_gmm"], 2) == 1.11
     assert round(scores["pearl"], 2) == 1.31
@@ -78,3 +73,34 @@ def test_mean_and_standard_error() -> None:
     mean, error = mean_and_standard_error([1, 2, 3, 4])
     assert mean == 2.5
     assert error == pytest.approx(np.std([1, 2, 3, 4], ddof=1) / 2)
+
+
+def test_paper_targets_say_which_target_holds(tmp_path) -> None:
+    """benchmarks/paper_targets.py: better than a baseline needs Holm p < 0.01 unless SCOUT is at the oracle."""
+    import importlib.util
+    from pathlib import Path
+
+    spec = importlib.util.spec_from_file_location(
+        "paper_targets", Path(__file__).parents[1] / "benchmarks" / "paper_targets.py")
+    targets = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(targets)
+
+    def done(mean: float) -> dict:
+        return {"status": "done", "mean_attempts": mean, "standard_error": 0.1, "success_rate": 1.0}
+
+    task = "PickBar-v1"
+    results = {"tasks": [task], "cells": {task: {
+        "scout": done(3.0), "history_gmm": done(3.5), "raw_gmm": done(3.02), "oracle": done(2.97),
+        "pearl": {"status": "missing"}}},
+        "comparisons": [{"task": task, "other": "history_gmm", "p_holm": 0.001},
+                        {"task": task, "other": "raw_gmm", "p_holm": 0.5}]}
+    (tmp_path / task).mkdir()
+    for variant, attempts in (("defaults", [2, 4]), ("q0", [2, 2])):
+        (tmp_path / task / f"{variant}.json").write_text(json.dumps({"attempts": attempts}))
+    rows = {row[0].split(" (")[0]: row[-1] for row in targets.target_rows(results, tmp_path)}
+    assert rows["mean attempts <= paper's Table 1"] == "no"  # 3.0 > 2.83
+    assert rows["better than History-cond. GMM"] == "yes"  # fewer attempts, p 0.001
+    assert rows["better than Raw GMM"] == "yes"  # p 0.5, but 0.03 from the oracle
+    assert rows["better than PEARL"] == "not measured"
+    assert rows["within 1.5x of the oracle"] == "yes"
+    assert rows["not worse than its q0 ablation"] == "no"  # 3.0 adapted vs 2.0 frozen
