@@ -189,6 +189,20 @@ def test_crashed_training_fails_its_cell_and_the_run_continues(tmp_path: Path, m
     assert "**PickBar-v1 / scout**: failed" in report and "CUDA exploded" in report
 
 
+def test_the_door_oracle_runs_few_envs_side_by_side(monkeypatch) -> None:
+    # Its simulators per candidate mode grow with the parallel envs (50 envs were OOM-killed at 21 GB): it runs at
+    # most STATEFUL_ORACLE_MAX_ENVS envs whatever the evaluation batch size.
+    from lerobot_scout.benchmark import agents
+
+    monkeypatch.setattr(agents, "STATEFUL_ORACLE_MAX_ENVS", 2)
+    made = []
+    make_agent = harness.make_agent
+    monkeypatch.setattr(harness, "make_agent", lambda *args, **kwargs: made.append(make_agent(*args, **kwargs)) or made[-1])
+    result = evaluate(task_named("AmbiguousDoor"), "oracle", TINY_SIZES, [5, 6, 7], progress=False)
+    assert len(result["attempts"]) == 3
+    assert len(made[0]._pools) == 2  # env slots that got simulators: 2, not the batch size 3
+
+
 def test_an_evaluation_error_fails_its_cell_and_the_run_continues(tmp_path: Path, monkeypatch) -> None:
     out = tmp_path / "bench"
     evaluate_ok = harness.evaluate

@@ -24,6 +24,11 @@ from scipy.spatial import cKDTree
 from lerobot_scout.benchmark.priors import hidden_candidates
 from lerobot_scout.envs import NAMESPACE
 
+# The oracle of a state-keeping task (the door) holds one simulator per candidate mode for every parallel env, each
+# with its own depth renderer (about 0.1 GB): 50 envs x 4 modes took over 20 GB and were OOM-killed. Its episodes
+# do not depend on how many run side by side, so it runs at most this many.
+STATEFUL_ORACLE_MAX_ENVS = 8
+
 
 def _unwrapped_envs(env: gym.vector.VectorEnv) -> list[Any]:
     if not hasattr(env, "envs"):
@@ -187,6 +192,8 @@ class OracleAgent:
         self._pools: dict[int, list[Any]] = {}
         self._episodes: list[_OracleEpisode] = []
         self.keeps_state = bool(self._scratch.keeps_state)
+        # At most this many envs in parallel (None: any): the state-keeping pools grow with the envs.
+        self.max_parallel_envs = STATEFUL_ORACLE_MAX_ENVS if self.keeps_state else None
         self.simulated_attempts = 0
         self.seconds = 0.0
         self.attempts = 0

@@ -440,18 +440,21 @@ def evaluate(task: str, method: str, sizes: Sizes, seeds: list[int], checkpoint:
              reset_options: dict[str, Any] | None = None) -> dict[str, Any]:
     """Evaluate one method on the given seeds with exact counting; per-episode results. `reset_options` go to
     every episode's reset (e.g. an OOD segment)."""
-    num_envs = max(1, min(sizes.eval_batch_size, len(seeds)))
-    env = make_vector_env(task, sizes, num_envs)
     agent = make_agent(task, method, sizes, checkpoint, config_overrides)
-    bar = _bar(total=len(seeds), desc=f"  eval {task}/{method}", unit="ep", enabled=progress)
+    env = bar = None
     start = time.perf_counter()
     try:
+        # An agent may bound the envs run side by side (the door's oracle: its simulators grow with them).
+        limit = getattr(agent, "max_parallel_envs", None) or len(seeds)
+        env = make_vector_env(task, sizes, max(1, min(sizes.eval_batch_size, len(seeds), limit)))
+        bar = _bar(total=len(seeds), desc=f"  eval {task}/{method}", unit="ep", enabled=progress)
         records = rollout_attempts(env, agent, seeds, on_episode=(lambda _: bar.update(1)) if bar else None,
                                    options=reset_options)
     finally:
         if bar is not None:
             bar.close()
-        env.close()
+        if env is not None:
+            env.close()
         if hasattr(agent, "close"):
             agent.close()
     attempts, successes = count_episodes(records, MAX_ATTEMPTS)
