@@ -362,8 +362,9 @@ def write_report(out: Path, tasks: list[str], methods: list[str]) -> dict[str, A
     if costs:
         sections.append("## Reference agent cost\n\n" + "\n".join(
             f"- {task_label(t)} / {m}: {e['agent_seconds_per_attempt']:.3f} s per attempt" for t, m, e in costs))
-    if compute_markdown(results):
-        sections.append("## Compute\n\n" + compute_markdown(results))
+    compute = compute_markdown(results)
+    if compute:
+        sections.append("## Compute\n\n" + compute)
     if failed:
         sections.append("## Failed or missing cells\n\n" + "\n\n".join(
             f"- **{t} / {m}**: {e['status']}" + (f"\n\n```\n{e['error']}\n```" if e.get("error") else "")
