@@ -255,13 +255,17 @@ def test_readme_table_is_rendered_from_results(tmp_path: Path, capsys) -> None:
                    "scout": {"status": "done", "mean_attempts": 2.0, "standard_error": 0.1, "success_rate": 0.9,
                              "eval_seconds": 1800.0},
                    "raw_gmm": {"status": "done", "mean_attempts": 3.0, "standard_error": 0.2, "success_rate": 0.8,
-                               "eval_seconds": 1800.0, "train_seconds": 3600.0}}}}
+                               "eval_seconds": 1800.0, "train_seconds": 3600.0}}},
+               "comparisons": [{"task": task_named("PickBar"), "other": "raw_gmm", "u_statistic": 10.0,
+                                "p_value": 0.001, "p_holm": 0.002, "p_superiority": 0.71}]}
     (tmp_path / "results.json").write_text(json.dumps(results))
     assert cli.main(["--readme-table", str(tmp_path)]) == 0
     printed = capsys.readouterr().out
     assert printed.strip() == readme_table(results)
     assert "| SCOUT | **2.00** +- 0.10 | **1.00** |" in printed
     assert "| Raw GMM | 3.00 +- 0.20 | 1.50 |" in printed
+    # The tests, one row per task: Holm-adjusted p and P_sup of SCOUT against each method.
+    assert "| Task | vs Raw GMM |\n|---|---|\n| Pick Bar | p 0.002, P_sup 0.71 |" in printed
     # The compute, summed per method and in all (the README quotes the run's total time from it).
     assert "Compute: 2.0 h in all" in printed
     assert "SCOUT 0.50 h (1 cells, 0 trained here), Raw GMM 1.50 h (1 cells, 1 trained here)" in printed

@@ -175,6 +175,25 @@ def comparisons_markdown(results: dict[str, Any]) -> str:
     return "\n".join(lines)
 
 
+def comparison_grid_markdown(results: dict[str, Any]) -> str:
+    """The README's compact form of the tests: one row per task, one column per method SCOUT is compared with,
+    each cell the Holm-adjusted p of the two-sided Mann-Whitney U and P_sup."""
+    comparisons = results.get("comparisons") or []
+    if not comparisons:
+        return ""
+    found = {(c["task"], c["other"]): c for c in comparisons}
+    others = [m for m in results["methods"] if any(c["other"] == m for c in comparisons)]
+    lines = ["| Task | " + " | ".join(f"vs {METHOD_LABELS.get(m, m)}" for m in others) + " |",
+             "|---" * (len(others) + 1) + "|"]
+    for task in results["tasks"]:
+        row = [task_label(task)]
+        for method in others:
+            c = found.get((task, method))
+            row.append(f"p {c['p_holm']:.2g}, P_sup {c['p_superiority']:.2f}" if c else "-")
+        lines.append("| " + " | ".join(row) + " |")
+    return "\n".join(lines)
+
+
 def door_markdown(results: dict[str, Any]) -> str:
     """Paper Table 2 layout: success rate within the limit and mean attempts of successful episodes."""
     doors = [t for t in results["tasks"] if is_door(t)]
@@ -258,11 +277,15 @@ def compute_markdown(results: dict[str, Any]) -> str:
 
 
 def readme_table(results: dict[str, Any]) -> str:
-    """The README's results block: Table 1 layout, success within the limit, the door table, (an OOD folder) the
-    held-out dynamics table, and the cells' wall time."""
+    """The README's results block: Table 1 layout, success within the limit, the tests, the door table, (an OOD
+    folder) the held-out dynamics table, and the cells' wall time."""
     parts = [table1_markdown(results),
              f"Success within {results['max_attempts']} attempts (%):\n\n" + success_markdown(results),
              door_markdown(results), ood_markdown(results), compute_markdown(results)]
+    grid = comparison_grid_markdown(results)
+    if grid:
+        parts.insert(2, "SCOUT against each method, two-sided Mann-Whitney U on the attempts (Holm-adjusted p over "
+                        "the whole family; P_sup, the chance that a SCOUT episode needs fewer attempts):\n\n" + grid)
     return "\n\n".join(p for p in parts if p)
 
 
