@@ -10,8 +10,8 @@ One row per target and task: what was measured, what it is compared with, and wh
 - SCOUT better than each baseline with Holm-adjusted p < 0.01, or, where the task's floor makes a gap impossible,
   within 0.05 attempts of the oracle;
 - SCOUT within 1.5x of the oracle's mean;
-- SCOUT nowhere worse than its own q0 ablation (the same checkpoint with the belief kept at q0; ablation folder,
-  `defaults` against `q0`).
+- SCOUT nowhere worse than its own q0 ablation (the benchmark cell's checkpoint, found in the ablation folder by
+  its hash, evaluated with and without adaptation: `defaults` against `q0`, or `dagger` against `dagger_q0`).
 """
 
 from __future__ import annotations
@@ -42,6 +42,16 @@ def _mean(entry: dict[str, Any]) -> str:
 
 def _holds(value: bool | None) -> str:
     return "not measured" if value is None else ("yes" if value else "no")
+
+
+def q0_pair(task_dir: Path, checkpoint_sha256: str | None) -> tuple[dict, dict] | None:
+    """The ablation variants (adapted, belief kept at q0) evaluated with the benchmark cell's own checkpoint, found
+    by its hash (the shipped checkpoint may be a variant's, e.g. the DAgger round's); None when either is missing."""
+    variants = [json.loads(p.read_text()) for p in sorted(task_dir.glob("*.json"))]
+    same = [v for v in variants if checkpoint_sha256 and v.get("checkpoint_sha256") == checkpoint_sha256]
+    adapted = [v for v in same if not v.get("eval_overrides")]
+    frozen = [v for v in same if v.get("eval_overrides") == {"adapt_belief": False}]
+    return (adapted[0], frozen[0]) if adapted and frozen else None
 
 
 def target_rows(results: dict[str, Any], ablation: Path | None) -> list[tuple[str, str, str, str, str]]:
@@ -81,15 +91,12 @@ def target_rows(results: dict[str, Any], ablation: Path | None) -> list[tuple[st
             rows.append((f"within {ORACLE_FACTOR}x of the oracle", label, measured, "oracle",
                          _holds(scout["mean_attempts"] <= ORACLE_FACTOR * oracle["mean_attempts"]
                                 if scout and oracle else None)))
-        variants = {}
-        if ablation is not None:
-            variants = {name: json.loads((ablation / task / f"{name}.json").read_text())
-                        for name in ("defaults", "q0") if (ablation / task / f"{name}.json").exists()}
-        if len(variants) == 2:
-            adapted, frozen = (mean_and_standard_error(variants[n]["attempts"])[0] for n in ("defaults", "q0"))
+        pair = q0_pair(ablation / task, scout.get("checkpoint_sha256")) if ablation is not None and scout else None
+        if pair is not None:
+            adapted, frozen = (mean_and_standard_error(v["attempts"])[0] for v in pair)
             rows.append(("not worse than its q0 ablation", label,
-                         f"{adapted:.2f} vs {frozen:.2f} ({len(variants['q0']['attempts'])} episodes)", "q0",
-                         _holds(adapted <= frozen)))
+                         f"{adapted:.2f} vs {frozen:.2f} ({len(pair[1]['attempts'])} episodes, `{pair[0]['variant']}`"
+                         f" vs `{pair[1]['variant']}`)", "q0", _holds(adapted <= frozen)))
         else:
             rows.append(("not worse than its q0 ablation", label, "missing", "q0", _holds(None)))
     return rows

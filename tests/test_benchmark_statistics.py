@@ -90,13 +90,18 @@ def test_paper_targets_say_which_target_holds(tmp_path) -> None:
 
     task = "PickBar-v1"
     results = {"tasks": [task], "cells": {task: {
-        "scout": done(3.0), "history_gmm": done(3.5), "raw_gmm": done(3.02), "oracle": done(2.97),
+        "scout": {**done(3.0), "checkpoint_sha256": "shipped"}, "history_gmm": done(3.5), "raw_gmm": done(3.02), "oracle": done(2.97),
         "pearl": {"status": "missing"}}},
         "comparisons": [{"task": task, "other": "history_gmm", "p_holm": 0.001},
                         {"task": task, "other": "raw_gmm", "p_holm": 0.5}]}
     (tmp_path / task).mkdir()
-    for variant, attempts in (("defaults", [2, 4]), ("q0", [2, 2])):
-        (tmp_path / task / f"{variant}.json").write_text(json.dumps({"attempts": attempts}))
+    # The q0 pair is the one evaluated with the cell's own checkpoint (by hash); another checkpoint's is ignored.
+    for variant, attempts, sha, overrides in (("defaults", [2, 4], "shipped", {}),
+                                              ("q0", [2, 2], "shipped", {"adapt_belief": False}),
+                                              ("dagger", [1, 1], "other", {}),
+                                              ("dagger_q0", [9, 9], "other", {"adapt_belief": False})):
+        (tmp_path / task / f"{variant}.json").write_text(json.dumps(
+            {"variant": variant, "attempts": attempts, "checkpoint_sha256": sha, "eval_overrides": overrides}))
     rows = {row[0].split(" (")[0]: row[-1] for row in targets.target_rows(results, tmp_path)}
     assert rows["mean attempts <= paper's Table 1"] == "no"  # 3.0 > 2.83
     assert rows["better than History-cond. GMM"] == "yes"  # fewer attempts, p 0.001
