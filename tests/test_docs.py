@@ -531,10 +531,19 @@ def test_main_job_table_is_generated_from_the_committed_results() -> None:
     assert generated_block("main-job") == result.stdout.strip()
 
 
-def test_benchmark_table_is_generated_from_the_committed_cells() -> None:
-    named = re.search(r"scout-benchmark --readme-table (\S+)`", README)
-    assert named, "README does not say which folder its benchmark table comes from"
+# Each README block printed by the harness: "... `scout-benchmark --readme-table DIR`:" right above the block.
+HARNESS_BLOCKS = re.findall(r"`scout-benchmark --readme-table (\S+?)`:\n\n<!-- ([\w-]+):start -->", README)
+
+
+def test_the_readme_names_the_folder_of_each_harness_table() -> None:
+    markers = [marker for _, marker in HARNESS_BLOCKS]
+    assert "benchmark" in markers, "README does not say which folder its benchmark table comes from"
+    assert len(set(markers)) == len(markers), f"README blocks share a marker: {markers}"
+
+
+@pytest.mark.parametrize("folder,marker", HARNESS_BLOCKS, ids=[marker for _, marker in HARNESS_BLOCKS])
+def test_benchmark_table_is_generated_from_the_committed_cells(folder: str, marker: str) -> None:
     result = subprocess.run([sys.executable, "-m", "lerobot_scout.benchmark.cli", "--readme-table",
-                             str(ROOT / named.group(1))], capture_output=True, text=True)
+                             str(ROOT / folder)], capture_output=True, text=True)
     assert result.returncode == 0, result.stderr
-    assert generated_block("benchmark") == result.stdout.strip()
+    assert generated_block(marker) == result.stdout.strip()
