@@ -52,10 +52,11 @@ VARIANTS: dict[str, tuple[str, dict[str, str], dict[str, str], dict]] = {
     "train_steps_3000": ("(tried) 3000 lerobot-train steps instead of 1000", {}, {}, {}),
     "dagger": ("(tried) a DAgger round: + 300 expert-labelled episodes of the defaults checkpoint's own attempts",
                {"--policy": "{defaults_checkpoint}", "--policy-episodes": "300"}, {}, {}),
-    # The q0 ablation of the DAgger checkpoint (its training reused): where that checkpoint is the shipped one.
-    "dagger_q0": ("adaptation, for the DAgger checkpoint: the same checkpoint with q kept at q0",
-                  {"--policy": "{defaults_checkpoint}", "--policy-episodes": "300"}, {}, {"adapt_belief": False}),
 }
+# The q0 ablation of the DAgger checkpoint (the same dataset, so its training is reused): where that checkpoint is
+# the shipped one (benchmarks/paper_targets.py pairs it by hash).
+VARIANTS["dagger_q0"] = ("adaptation, for the DAgger checkpoint: the same checkpoint with q kept at q0",
+                         VARIANTS["dagger"][1], {}, {"adapt_belief": False})
 # Variants that change the training length (lerobot-train --steps), not a policy flag.
 TRAINING_STEPS = {"train_steps_3000": 3000}
 WORK = Path("outputs/ablation")

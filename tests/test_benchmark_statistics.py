@@ -90,8 +90,8 @@ def test_paper_targets_say_which_target_holds(tmp_path) -> None:
 
     task = "PickBar-v1"
     results = {"tasks": [task], "cells": {task: {
-        "scout": {**done(3.0), "checkpoint_sha256": "shipped"}, "history_gmm": done(3.5), "raw_gmm": done(3.02), "oracle": done(2.97),
-        "pearl": {"status": "missing"}}},
+        "scout": {**done(3.0), "checkpoint_sha256": "shipped"}, "history_gmm": done(3.5), "raw_gmm": done(3.02),
+        "oracle": done(2.97), "pearl": {"status": "missing"}}},
         "comparisons": [{"task": task, "other": "history_gmm", "p_holm": 0.001},
                         {"task": task, "other": "raw_gmm", "p_holm": 0.5}]}
     (tmp_path / task).mkdir()

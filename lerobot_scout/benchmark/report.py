@@ -279,13 +279,12 @@ def compute_markdown(results: dict[str, Any]) -> str:
 def readme_table(results: dict[str, Any]) -> str:
     """The README's results block: Table 1 layout, success within the limit, the tests, the door table, (an OOD
     folder) the held-out dynamics table, and the cells' wall time."""
+    grid = comparison_grid_markdown(results)
     parts = [table1_markdown(results),
              f"Success within {results['max_attempts']} attempts (%):\n\n" + success_markdown(results),
+             grid and ("SCOUT against each method, two-sided Mann-Whitney U on the attempts (Holm-adjusted p over "
+                       "the whole family; P_sup, the chance that a SCOUT episode needs fewer attempts):\n\n" + grid),
              door_markdown(results), ood_markdown(results), compute_markdown(results)]
-    grid = comparison_grid_markdown(results)
-    if grid:
-        parts.insert(2, "SCOUT against each method, two-sided Mann-Whitney U on the attempts (Holm-adjusted p over "
-                        "the whole family; P_sup, the chance that a SCOUT episode needs fewer attempts):\n\n" + grid)
     return "\n\n".join(p for p in parts if p)
 
 
